@@ -1,0 +1,239 @@
+"""Typed, frozen views of params.yaml: one dataclass per section, strict loading.
+
+A missing key, an unknown key or a value of the wrong type is an error that names the file, the
+key and the expected type; nothing falls back to a silent default. Defaults in the dataclasses
+exist for building configs in code and tests; the params file must still list every key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
+
+import yaml
+
+from pipeline.errors import ConfigError
+
+T = TypeVar("T")
+
+DEFAULT_PARAMS = Path("params.yaml")
+
+
+# ---------------------------------------------------------------- sections
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """The simulated world: timing, rendering and sensing switches."""
+
+    control_hz: float = 30.0  # control and recording rate (the paper's 30 Hz)
+    substeps: int = 16  # physics steps per control tick; timestep = 1 / (control_hz * substeps)
+    image_height: int = 96
+    image_width: int = 128
+    cameras: tuple[str, ...] = ("scene_left", "scene_right", "wrist")
+    render: bool = False  # render camera images into observations
+    tactile: bool = True  # compute the (5, 10, 12, 3) taxel map each tick
+    shadows: bool = False
+    hand: str = "xhand"  # which hand model (see pipeline/sim/hands)
+
+    def __post_init__(self) -> None:
+        _check(self.control_hz > 0, "sim.control_hz", "must be > 0", self.control_hz)
+        _check(self.substeps >= 1, "sim.substeps", "must be >= 1", self.substeps)
+        _check(self.image_height >= 16, "sim.image_height", "must be >= 16", self.image_height)
+        _check(self.image_width >= 16, "sim.image_width", "must be >= 16", self.image_width)
+
+    @property
+    def timestep(self) -> float:
+        return 1.0 / (self.control_hz * self.substeps)
+
+
+@dataclass(frozen=True)
+class ObjectsConfig:
+    """The procedural object catalog and its splits."""
+
+    n_hand_train: int = 60
+    n_arm_train: int = 20
+    n_unseen: int = 30
+    size_range_m: tuple[float, float] = (0.03, 0.12)  # largest dimension
+    mass_range_kg: tuple[float, float] = (0.02, 0.5)
+    friction_range: tuple[float, float] = (0.4, 1.2)
+
+    def __post_init__(self) -> None:
+        for key in ("n_hand_train", "n_arm_train", "n_unseen"):
+            _check(getattr(self, key) >= 1, f"objects.{key}", "must be >= 1", getattr(self, key))
+        for key in ("size_range_m", "mass_range_kg", "friction_range"):
+            lo, hi = getattr(self, key)
+            _check(0 < lo < hi, f"objects.{key}", "must be [low, high] with 0 < low < high", (lo, hi))
+
+
+@dataclass(frozen=True)
+class GraspCheckConfig:
+    """The scripted handheld grasp check run over the whole catalog."""
+
+    lift_m: float = 0.10
+    hold_s: float = 2.0
+    close_s: float = 1.0
+    held_min_lift_m: float = 0.08  # object must end at least this far above where it started
+    max_objects: int = 0  # 0 = every object in the catalog
+    workers: int = 0  # 0 = one per core
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """The simulation speed benchmark."""
+
+    ticks: int = 600
+    repeats: int = 5
+
+
+@dataclass(frozen=True)
+class Params:
+    """All of params.yaml."""
+
+    seed: int = 0
+    sim: SimConfig = field(default_factory=SimConfig)
+    objects: ObjectsConfig = field(default_factory=ObjectsConfig)
+    grasp_check: GraspCheckConfig = field(default_factory=GraspCheckConfig)
+    bench: BenchConfig = field(default_factory=BenchConfig)
+
+
+# ---------------------------------------------------------------- loading
+
+
+class _ValueProblem(Exception):
+    def __init__(self, key: str, expected: str, value: Any) -> None:
+        self.key, self.expected, self.value = key, expected, value
+
+
+def _check(ok: bool, key: str, expected: str, value: Any) -> None:
+    if not ok:
+        raise ConfigError(f"key '{key}': {expected}, got {value!r}")
+
+
+def _type_name(tp: Any) -> str:
+    origin = get_origin(tp)
+    if origin is None:
+        return getattr(tp, "__name__", str(tp))
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in get_args(tp))
+    if origin in (types.UnionType, typing.Union):
+        return " or ".join(_type_name(a) for a in get_args(tp))
+    args = ", ".join("..." if a is Ellipsis else _type_name(a) for a in get_args(tp))
+    return f"{getattr(origin, '__name__', origin)}[{args}]"
+
+
+def _convert(value: Any, tp: Any, key: str) -> Any:
+    """Check `value` against type `tp` and return it in that type (lists become tuples)."""
+    origin = get_origin(tp)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise _ValueProblem(key, f"a mapping for section {tp.__name__}", value)
+        return _build(tp, value, key)
+    if origin is Literal:
+        if value not in get_args(tp):
+            raise _ValueProblem(key, _type_name(tp), value)
+        return value
+    if origin in (types.UnionType, typing.Union):
+        for arg in get_args(tp):
+            try:
+                return _convert(value, arg, key)
+            except _ValueProblem:
+                continue
+        raise _ValueProblem(key, _type_name(tp), value)
+    if origin is tuple:
+        args = get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            raise _ValueProblem(key, _type_name(tp), value)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise _ValueProblem(key, f"{_type_name(tp)} ({len(args)} items)", value)
+        return tuple(_convert(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+    if origin is dict:
+        kt, vt = get_args(tp)
+        if not isinstance(value, dict):
+            raise _ValueProblem(key, _type_name(tp), value)
+        return {_convert(k, kt, key): _convert(v, vt, f"{key}.{k}") for k, v in value.items()}
+    if tp is type(None):
+        if value is not None:
+            raise _ValueProblem(key, "null", value)
+        return None
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise _ValueProblem(key, "bool", value)
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _ValueProblem(key, "int", value)
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise _ValueProblem(key, "float", value)
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise _ValueProblem(key, "str", value)
+        return value
+    raise TypeError(f"config type {tp!r} at {key} is not supported by the loader")
+
+
+def _build(cls: type[T], raw: dict[str, Any], prefix: str) -> T:
+    hints = get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    where = f"section '{prefix}'" if prefix else "the top level"
+    unknown = sorted(set(raw) - set(names))
+    if unknown:
+        key = f"{prefix}.{unknown[0]}" if prefix else unknown[0]
+        raise ConfigError(
+            f"unknown key '{key}' in {where}; allowed keys: {', '.join(names)}"
+        )
+    missing = [n for n in names if n not in raw]
+    if missing:
+        key = f"{prefix}.{missing[0]}" if prefix else missing[0]
+        raise ConfigError(
+            f"missing key '{key}' ({_type_name(hints[missing[0]])}) in {where}"
+        )
+    values = {}
+    for name in names:
+        key = f"{prefix}.{name}" if prefix else name
+        values[name] = _convert(raw[name], hints[name], key)
+    return cls(**values)
+
+
+def from_dict(cls: type[T], raw: dict[str, Any], source: str = "<dict>", prefix: str = "") -> T:
+    """Build dataclass `cls` from a mapping, strictly; errors name `source` and the key."""
+    try:
+        return _build(cls, raw, prefix)
+    except _ValueProblem as p:
+        raise ConfigError(
+            f"{source}: key '{p.key}': expected {p.expected}, got {p.value!r}"
+        ) from None
+    except ConfigError as e:
+        raise ConfigError(f"{source}: {e}") from None
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: params file not found")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{path}: not valid YAML: {e}") from None
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: expected a mapping of sections at the top level, got {raw!r}")
+    return raw
+
+
+def load_params(path: str | Path = DEFAULT_PARAMS) -> Params:
+    """Load and validate the whole params file."""
+    return from_dict(Params, read_yaml(path), source=str(path))
+
+
+def replace(cfg: T, **changes: Any) -> T:
+    """A copy of a frozen config with some fields changed (validated again)."""
+    return dataclasses.replace(cfg, **changes)  # type: ignore[type-var]

@@ -1,0 +1,223 @@
+"""DexVLA as a LeRobot policy: observation tokens -> trunk (z_share) -> [enhancement] -> flow-matching action expert."""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+from lerobot.policies.pretrained import PreTrainedPolicy
+from lerobot.utils.constants import ACTION, OBS_LANGUAGE_ATTENTION_MASK, OBS_LANGUAGE_TOKENS
+from torch import Tensor, nn
+
+from .configuration_dexvla import DexVLAConfig
+from .enhancement import ArmHandFeatureEnhancement, EnhancedFeatures, masked_mean
+from .features import camera_name, check_batch
+from .flow_matching import ActionExpert, FlowMatching
+from .language import InstructionEncoder
+from .tactile_routing import TactileEncoder, TactileRouting
+from .transformer import Transformer, padding_bias
+from .vision import CameraEncoder, ImageAugmentation
+
+
+@dataclass
+class Conditioning:
+    """What the action expert attends to. memory: (B, N, dim_expert); memory_bias: (B, N);
+    z_share: (B, N, dim_model); tactile_gate: (B,) or None; enhanced: limb features when enhancement is on."""
+
+    memory: Tensor
+    memory_bias: Tensor
+    z_share: Tensor
+    tactile_gate: Tensor | None
+    enhanced: EnhancedFeatures | None
+
+
+class DexVLAModel(nn.Module):
+    """The network. Takes a normalised batch (the preprocessor's output); knows nothing about LeRobot."""
+
+    def __init__(self, config: DexVLAConfig) -> None:
+        super().__init__()
+        self.config = config
+        inputs = config.inputs
+        self.inputs = inputs
+        d = config.dim_model
+        self.augmentation = ImageAugmentation(config.image_shift_px, config.image_color_jitter)
+        self.camera_encoders = nn.ModuleDict(
+            {camera_name(k): CameraEncoder(config.vision_channels, config.vision_token_grid, d) for k in inputs.image_keys}
+        )
+        self.language_encoder = (
+            InstructionEncoder(config.language_vocab_size, config.tokenizer_max_length, d) if inputs.use_language else None
+        )
+        state_dim = int(config.input_features[inputs.state_key].shape[0]) if inputs.state_key else 0
+        self.state_proj = nn.Linear(state_dim, d) if inputs.state_key else None
+        self.tactile_encoder: TactileEncoder | None = None
+        self.tactile_routing: TactileRouting | None = None
+        if inputs.tactile_force_key:
+            n_tips = int(config.input_features[inputs.tactile_force_key].shape[0])
+            latent_dim = int(config.input_features[inputs.tactile_latent_key].shape[1]) if inputs.tactile_latent_key else None
+            self.tactile_encoder = TactileEncoder(n_tips, latent_dim, d)
+            self.tactile_routing = TactileRouting(
+                config.tactile_routing, state_dim, n_tips, config.tactile_gate_hidden_dim, config.tactile_gate_init_logit
+            )
+        self.trunk = Transformer(config.n_trunk_layers, d, config.n_heads, config.dim_feedforward, config.dropout)
+        self.feature_enhancement = (
+            ArmHandFeatureEnhancement(d, config.enhancement_hidden_dim, config.chunk_size, config.arm_hand_split)
+            if config.feature_enhancement
+            else None
+        )
+        fused_dim = 3 * d if config.feature_enhancement else d
+        self.condition_proj = nn.Linear(fused_dim, config.dim_expert)
+        self.action_expert = ActionExpert(
+            config.action_dim,
+            config.chunk_size,
+            config.dim_expert,
+            config.n_expert_layers,
+            config.n_heads,
+            config.expert_dim_feedforward,
+            config.dropout,
+            config.min_period,
+            config.max_period,
+        )
+        self.flow = FlowMatching(
+            config.time_sampling_beta_alpha,
+            config.time_sampling_beta_beta,
+            config.time_sampling_scale,
+            config.time_sampling_offset,
+        )
+
+    @property
+    def expected_keys(self) -> tuple[str, ...]:
+        lang = (OBS_LANGUAGE_TOKENS, OBS_LANGUAGE_ATTENTION_MASK) if self.inputs.use_language else ()
+        return self.inputs.keys + lang
+
+    def tactile_gate(self, batch: dict[str, Tensor]) -> Tensor | None:
+        """The routing gate g (B,) for a normalised batch: 1 under uniform routing, None without tactile."""
+        if self.tactile_routing is None:
+            return None
+        state = batch[self.inputs.state_key] if self.inputs.state_key else None
+        return self.tactile_routing(batch[self.inputs.tactile_force_key], state)[1]
+
+    def embed_prefix(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor, Tensor | None]:
+        """Observation tokens in order images, language, state, tactile: (B, N, D), key bias (B, N), gate (B,)."""
+        check_batch(batch, self.expected_keys)
+        tokens: list[Tensor] = []
+        biases: list[Tensor] = []
+
+        def add(t: Tensor, bias: Tensor | None = None) -> None:
+            tokens.append(t)
+            biases.append(t.new_zeros(t.shape[:2]) if bias is None else bias)
+
+        for key in self.inputs.image_keys:
+            images = self.augmentation(batch[key].to(torch.float32))
+            add(self.camera_encoders[camera_name(key)](images))
+        if self.language_encoder is not None:
+            add(self.language_encoder(batch[OBS_LANGUAGE_TOKENS]), padding_bias(batch[OBS_LANGUAGE_ATTENTION_MASK].bool()))
+        state = batch[self.inputs.state_key] if self.inputs.state_key else None
+        if self.state_proj is not None and state is not None:
+            add(self.state_proj(state)[:, None])
+        gate = None
+        if self.tactile_encoder is not None and self.tactile_routing is not None:
+            force = batch[self.inputs.tactile_force_key]
+            latent = batch[self.inputs.tactile_latent_key] if self.inputs.tactile_latent_key else None
+            tactile_bias, gate = self.tactile_routing(force, state)
+            add(self.tactile_encoder(force, latent), tactile_bias)
+        return torch.cat(tokens, dim=1), torch.cat(biases, dim=1), gate
+
+    def encode(self, batch: dict[str, Tensor]) -> Conditioning:
+        """Observation -> z_share (trunk) -> z_fused (enhancement, if on) -> expert memory."""
+        prefix, key_bias, gate = self.embed_prefix(batch)
+        z_share = self.trunk(prefix, self_bias=key_bias)
+        enhanced = self.feature_enhancement(z_share, key_bias) if self.feature_enhancement is not None else None
+        z_fused = enhanced.z_fused if enhanced is not None else z_share
+        return Conditioning(self.condition_proj(z_fused), key_bias, z_share, gate, enhanced)
+
+    def compute_loss(
+        self, batch: dict[str, Tensor], noise: Tensor | None = None, time: Tensor | None = None
+    ) -> tuple[Tensor, dict[str, Tensor]]:
+        """Per-sample L_total (B,) and its parts (each (B,)) for a normalised batch with `action` (B, H, A)."""
+        check_batch(batch, (ACTION,))
+        actions = batch[ACTION]
+        b, h, _ = actions.shape
+        if h != self.config.chunk_size:
+            raise ValueError(f"action chunk of {h} steps; this policy predicts chunk_size={self.config.chunk_size}")
+        valid = ~batch["action_is_pad"].bool() if "action_is_pad" in batch else actions.new_ones(b, h, dtype=torch.bool)
+        cond = self.encode(batch)
+        noise = torch.randn_like(actions) if noise is None else noise
+        time = self.flow.sample_time(b, actions.device) if time is None else time
+        main = masked_mean(FlowMatching.loss(self.action_expert, actions, cond.memory, cond.memory_bias, noise, time).mean(-1), valid)
+        parts = {"loss_main": main}
+        total = main
+        if self.feature_enhancement is not None and cond.enhanced is not None:
+            l_arm, l_hand = self.feature_enhancement.auxiliary_losses(cond.enhanced, actions, valid)
+            parts.update(loss_arm=l_arm, loss_hand=l_hand)
+            total = main + self.config.enhancement_lambda * (l_hand + l_arm)
+        if cond.tactile_gate is not None:
+            parts["tactile_gate"] = cond.tactile_gate.detach()
+        return total, parts
+
+    @torch.no_grad()
+    def sample_actions(self, batch: dict[str, Tensor], noise: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
+        """Normalised action chunk (B, H, A) integrated from `noise` (B, H, A), and the tactile gate (B,)."""
+        cond = self.encode(batch)
+        b = cond.memory.shape[0]
+        shape = (b, self.config.chunk_size, self.config.action_dim)
+        if noise is None:
+            noise = torch.randn(shape, device=cond.memory.device)
+        elif tuple(noise.shape) != shape:
+            raise ValueError(f"noise has shape {tuple(noise.shape)}; expected {shape}")
+        actions = FlowMatching.sample(self.action_expert, cond.memory, cond.memory_bias, noise, self.config.num_inference_steps)
+        return actions, cond.tactile_gate
+
+
+class DexVLAPolicy(PreTrainedPolicy):
+    """The LeRobot policy: `forward` gives the loss, `predict_action_chunk` / `select_action` serve rollouts.
+
+    Batches are normalised by the processor from `make_dexvla_pre_post_processors`; actions come out
+    normalised and the postprocessor unnormalises them.
+    """
+
+    config_class = DexVLAConfig
+    name = "dexvla"
+
+    def __init__(self, config: DexVLAConfig, **kwargs: Any) -> None:
+        # make_policy also passes dataset_stats / dataset_meta: normalisation lives in the processor.
+        super().__init__(config)
+        config.validate_features()
+        self.config: DexVLAConfig = config
+        self.model = DexVLAModel(config)
+        self.last_tactile_gate: Tensor | None = None
+        self.reset()
+
+    def get_optim_params(self) -> list[dict[str, Any]]:
+        return [{"params": [p for p in self.parameters() if p.requires_grad]}]
+
+    def reset(self) -> None:
+        """Clear the queue of planned actions; call when the environment resets."""
+        self._action_queue: deque[Tensor] = deque(maxlen=self.config.n_action_steps)
+
+    @torch.no_grad()
+    def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs: Any) -> Tensor:
+        """(B, H, A) normalised actions; pass `noise=` (B, H, A) for a reproducible sample."""
+        self.eval()
+        actions, gate = self.model.sample_actions(batch, kwargs.get("noise"))
+        self.last_tactile_gate = gate
+        return actions
+
+    @torch.no_grad()
+    def select_action(self, batch: dict[str, Tensor], **kwargs: Any) -> Tensor:
+        """(B, A): the next action; replans every n_action_steps from the first n of a fresh chunk."""
+        self.eval()
+        if not self._action_queue:
+            chunk = self.predict_action_chunk(batch, **kwargs)[:, : self.config.n_action_steps]
+            self._action_queue.extend(chunk.transpose(0, 1))
+        return self._action_queue.popleft()
+
+    def forward(self, batch: dict[str, Tensor], reduction: str = "mean") -> tuple[Tensor, dict[str, Any]]:
+        """Training loss L_total (scalar, or (B,) with reduction='none') and logging-friendly parts."""
+        per_sample, parts = self.model.compute_loss(batch)
+        info: dict[str, Any] = {k: float(v.mean()) for k, v in parts.items()}
+        info["loss"] = float(per_sample.mean())
+        if reduction == "none":
+            return per_sample, info
+        return per_sample.mean(), info

@@ -1,0 +1,221 @@
+"""DexEnv: the Gymnasium-style simulated world every stage runs in (30 Hz control, dict obs).
+
+Modes: `handheld` (the hand on a free-floating base that follows a 6-DoF pose target, the paper's
+handheld grasp setup) and `arm` (the hand on the UR3e at the table). Scenes come from the scene
+registry (pipeline/sim/scenes.py). Actions are dicts: `hand` (n_hand,) joint targets in rad, plus
+`arm` (6,) joint targets in rad (arm mode, rate-limited to the UR3e joint speeds) or `base` (7,)
+hand pose target [x, y, z, qw, qx, qy, qz] in the world (handheld mode). Missing keys hold the
+previous target.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from pipeline.config import SimConfig
+from pipeline.errors import UnknownNameError
+from pipeline.seeding import rng as make_rng
+from pipeline.sim import ur3e_constants as UR
+from pipeline.sim.hand import BASE_BODY, hand_spec
+from pipeline.sim.hand import names as hand_names
+from pipeline.sim.objects import Catalog
+from pipeline.sim.scenes import SCENE_OBJECT_COUNT, SCENES, SceneLayout, make_scene
+from pipeline.sim.success import SuccessTracker
+from pipeline.sim.tactile import TactileSensor
+from pipeline.sim.world import HAND_MOCAP, MODES, WorldLayout, build_spec, object_body_name
+
+SETTLE_S = 0.3  # physics time before the first observation, so objects come to rest
+HANDHELD_START = (0.05, 0.0, 0.30)  # m, hand wrist above the workspace, palm down
+PALM_DOWN_QUAT = (0.5, -0.5, 0.5, -0.5)  # hand z (fingers) -> world +x, hand y (palmar) -> world -z
+
+
+@dataclass(frozen=True)
+class EnvOptions:
+    """What an episode looks like; everything else comes from SimConfig."""
+
+    mode: str = "handheld"
+    scene: str = "single"
+    placement: str = "default"
+    split: str = "hand_train"  # objects are drawn from this split when not named
+    n_objects: int = 1
+    occlusion: tuple[float, float] | None = None  # images blacked out for t in [start, end) s
+    max_time_s: float = 20.0
+
+
+class DexEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(self, sim: SimConfig, catalog: Catalog, options: EnvOptions = EnvOptions()) -> None:
+        if options.mode not in MODES:
+            raise UnknownNameError("mode", options.mode, MODES)
+        if options.scene not in SCENES:
+            raise UnknownNameError("scene", options.scene, sorted(SCENES))
+        self.sim, self.catalog, self.options = sim, catalog, options
+        self.hand = hand_spec(sim.hand)
+        self.hand_names = hand_names(self.hand)
+        self.dt = 1.0 / sim.control_hz
+        n = self.hand.n_actuators
+        lo = np.array([self._joint_range(j)[0] for j in self.hand_names.joints], dtype=np.float32)
+        hi = np.array([self._joint_range(j)[1] for j in self.hand_names.joints], dtype=np.float32)
+        act: dict[str, gym.Space] = {"hand": gym.spaces.Box(lo, hi, dtype=np.float32)}
+        if options.mode == "arm":
+            act["arm"] = gym.spaces.Box(-UR.JOINT_LIMIT, UR.JOINT_LIMIT, (6,), dtype=np.float32)
+        else:
+            act["base"] = gym.spaces.Box(-np.inf, np.inf, (7,), dtype=np.float32)
+        self.action_space = gym.spaces.Dict(act)
+        self.observation_space = self._obs_space(n)
+        self.model: mujoco.MjModel | None = None
+        self.data: mujoco.MjData | None = None
+        self._cameras = None
+        self.layout: SceneLayout | None = None
+
+    # ------------------------------------------------------------ episode
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
+        """Build a new scene. options: `objects` (names; the first is the target), `hand_pose` (7,)."""
+        super().reset(seed=seed)
+        options = options or {}
+        rng = make_rng(0 if seed is None else seed, "env.reset")
+        names = list(options.get("objects") or self._draw_objects(rng))
+        rows = [(name, self.catalog.row(name)) for name in names]
+        self.layout = make_scene(self.options.scene, rng, rows, self.options.placement)
+        hand_pose = tuple(options.get("hand_pose", (*HANDHELD_START, *PALM_DOWN_QUAT)))
+        world = WorldLayout(
+            mode=self.options.mode, hand=self.sim.hand, objects=self.layout.objects,
+            target_region=self.layout.target_region, hand_pose=hand_pose,
+        )  # fmt: skip
+        self._build(world)
+        self.time = 0.0
+        return self._observe(), self._info()
+
+    def step(self, action: dict[str, np.ndarray]) -> tuple[dict, float, bool, bool, dict]:
+        if self.model is None:
+            raise RuntimeError("call reset() before step()")
+        m, d = self.model, self.data
+        if "hand" in action:
+            self._hand_target = np.clip(np.asarray(action["hand"], dtype=float), self.action_space["hand"].low, self.action_space["hand"].high)
+            d.ctrl[self._hand_act] = self._hand_target
+        if "arm" in action:
+            want = np.asarray(action["arm"], dtype=float)
+            step = np.clip(want - self._arm_target, -self._arm_rate, self._arm_rate)
+            self._arm_target = self._arm_target + step
+            d.ctrl[self._arm_act] = self._arm_target
+        if "base" in action:
+            if self.options.mode != "handheld":
+                raise KeyError("action key 'base' is for handheld mode; in arm mode send 'arm' joint targets")
+            pose = np.asarray(action["base"], dtype=float)
+            d.mocap_pos[self._mocap] = pose[:3]
+            d.mocap_quat[self._mocap] = pose[3:] / np.linalg.norm(pose[3:])
+        for _ in range(self.sim.substeps):
+            mujoco.mj_step(m, d)
+        self.time += self.dt
+        obs = self._observe()
+        info = self._info()
+        truncated = self.time >= self.options.max_time_s - 1e-9
+        return obs, 0.0, False, truncated, info
+
+    def close(self) -> None:
+        if self._cameras is not None:
+            self._cameras.close()
+            self._cameras = None
+
+    # ------------------------------------------------------------ internals
+
+    def _draw_objects(self, rng: np.random.Generator) -> list[str]:
+        pool = self.catalog.names(self.options.split)
+        lo, hi = SCENE_OBJECT_COUNT[self.options.scene]
+        n = int(np.clip(self.options.n_objects, lo, hi))
+        return [str(x) for x in rng.choice(pool, size=n, replace=False)]
+
+    def _build(self, world: WorldLayout) -> None:
+        self.close()
+        spec = build_spec(world, self.sim.timestep, (self.sim.image_height, self.sim.image_width))
+        m = spec.compile()
+        d = mujoco.MjData(m)
+        self.model, self.data = m, d
+        self._hand_act = np.array([m.actuator(a).id for a in self.hand_names.actuators])
+        self._hand_qadr = np.array([m.joint(j).qposadr[0] for j in self.hand_names.joints])
+        self._hand_target = np.array([self.hand.open_pose[a.name] for a in self.hand.actuators])
+        if world.mode == "arm":
+            self._arm_act = np.array([m.actuator(a).id for a in UR.ACTUATOR_NAMES])
+            self._arm_qadr = np.array([m.joint(j).qposadr[0] for j in UR.JOINT_NAMES])
+            self._arm_rate = np.array(UR.JOINT_SPEED_LIMIT) * self.dt
+            self._arm_target = np.array(world.arm_q, dtype=float)
+            d.qpos[self._arm_qadr] = self._arm_target
+            d.ctrl[self._arm_act] = self._arm_target
+        else:
+            self._mocap = m.body(HAND_MOCAP).mocapid[0]
+        d.qpos[self._hand_qadr] = self._hand_target
+        d.ctrl[self._hand_act] = self._hand_target
+        self._tactile = TactileSensor(m, self.hand) if self.sim.tactile else None
+        self._base = m.body(BASE_BODY).id
+        self._objects = [m.body(object_body_name(i)).id for i in range(len(world.objects))]
+        for _ in range(int(round(SETTLE_S / m.opt.timestep))):
+            mujoco.mj_step(m, d)
+        hand_bodies = {b for b in range(m.nbody) if m.body(b).name.startswith("hand/")}
+        thumb = {b for b in hand_bodies if "thumb" in m.body(b).name}
+        self.success = SuccessTracker(
+            m, self._objects[0], hand_bodies, thumb, float(d.xpos[self._objects[0]][2]), self.dt,
+            world.target_region,
+        )  # fmt: skip
+        if self.sim.render:
+            from pipeline.sim.cameras import CameraRig
+
+            self._cameras = CameraRig(m, self.sim.cameras, self.sim.image_height, self.sim.image_width, self.sim.shadows)
+
+    def _joint_range(self, joint: str) -> tuple[float, float]:
+        short = joint.removeprefix("hand/")
+        for f in self.hand.fingers:
+            for s in f.segments:
+                for j in s.joints:
+                    if j.name == short:
+                        return j.range
+        raise UnknownNameError("hand joint", joint, list(self.hand_names.joints))
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        m, d = self.model, self.data
+        obs: dict[str, np.ndarray] = {
+            "hand_qpos": d.qpos[self._hand_qadr].astype(np.float32),
+            "hand_effort": d.actuator_force[self._hand_act].astype(np.float32),
+            "hand_target": self._hand_target.astype(np.float32),
+            "ee_pose": np.concatenate([d.xpos[self._base], d.xquat[self._base]]).astype(np.float32),
+            "object_pose": np.concatenate([d.xpos[self._objects[0]], d.xquat[self._objects[0]]]).astype(np.float32),
+        }
+        if self.options.mode == "arm":
+            obs["arm_qpos"] = d.qpos[self._arm_qadr].astype(np.float32)
+            obs["arm_target"] = self._arm_target.astype(np.float32)
+        if self._tactile is not None:
+            t = self._tactile.read(d)
+            obs["tactile_raw"], obs["tactile_force"], obs["tactile_slip"] = t.raw, t.force, t.slip
+        if self._cameras is not None:
+            occ = self.options.occlusion
+            occluded = occ is not None and occ[0] <= self.time < occ[1]
+            images = self._cameras.blank() if occluded else self._cameras.render(d)
+            for cam, img in images.items():
+                obs[f"image_{cam}"] = img
+        return obs
+
+    def _info(self) -> dict[str, Any]:
+        s = self.success.update(self.data)
+        return {"time_s": self.time, "success": s.as_dict(), "objects": [o.name for o in self.layout.objects]}
+
+    def _obs_space(self, n: int) -> gym.spaces.Dict:
+        f32 = np.float32
+        box = lambda *shape: gym.spaces.Box(-np.inf, np.inf, shape, dtype=f32)  # noqa: E731
+        spaces: dict[str, gym.Space] = {
+            "hand_qpos": box(n), "hand_effort": box(n), "hand_target": box(n), "ee_pose": box(7), "object_pose": box(7),
+        }  # fmt: skip
+        if self.options.mode == "arm":
+            spaces |= {"arm_qpos": box(6), "arm_target": box(6)}
+        if self.sim.tactile:
+            p = self.hand.pad
+            spaces |= {"tactile_raw": box(len(self.hand.fingers), p.rows, p.cols, 3), "tactile_force": box(len(self.hand.fingers), 3), "tactile_slip": box(len(self.hand.fingers))}
+        if self.sim.render:
+            for cam in self.sim.cameras:
+                spaces[f"image_{cam}"] = gym.spaces.Box(0, 255, (self.sim.image_height, self.sim.image_width, 3), dtype=np.uint8)
+        return gym.spaces.Dict(spaces)
