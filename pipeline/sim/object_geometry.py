@@ -19,7 +19,7 @@ import pandas as pd
 
 from pipeline.errors import UnknownNameError
 
-Row = Mapping[str, Any] | pd.Series  # a catalog row: a DataFrame row or a plain mapping
+type Row = Mapping[str, Any] | pd.Series[Any]  # a catalog row: a DataFrame row or a plain mapping
 Geometry = Mapping[str, Any]  # family-specific dimensions in metres (and a tool's head type)
 
 # Contact parameters on every object geom (see reference/mujoco-sim-facts.md, "Grasp physics that held").
@@ -93,7 +93,11 @@ def _segment(part: str, radius: float, a: Sequence[float], b: Sequence[float], k
     length = float(np.linalg.norm(d))
     quat = np.empty(4)
     mujoco.mju_quatZ2Vec(quat, d / length)
-    return Primitive(part, kind, (radius, length / 2.0), tuple((pa + pb) / 2.0), tuple(quat))
+    c = (pa + pb) / 2.0
+    q = tuple(float(v) for v in quat)
+    return Primitive(
+        part, kind, (radius, length / 2.0), (float(c[0]), float(c[1]), float(c[2])), (q[0], q[1], q[2], q[3])
+    )
 
 
 # ---------------------------------------------------------------- families (natural frame, bottom at z=0)
@@ -208,7 +212,7 @@ def primitives(family: str, geometry: Geometry | str) -> list[Primitive]:
     prims = FAMILY_BUILDERS[family](g)
     lo, hi = _bounds(prims)
     c = (lo + hi) / 2.0
-    return [replace(p, pos=tuple(float(v) for v in np.asarray(p.pos) - c)) for p in prims]
+    return [replace(p, pos=(p.pos[0] - c[0], p.pos[1] - c[1], p.pos[2] - c[2])) for p in prims]
 
 
 def _bounds(prims: Sequence[Primitive]) -> tuple[np.ndarray, np.ndarray]:

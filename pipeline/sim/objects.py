@@ -187,7 +187,7 @@ class Catalog:
     def __init__(self, df: pd.DataFrame, source: str = "<in-memory catalog>") -> None:
         self.df = df.reset_index(drop=True)
         self.source = source
-        self._index = {str(n): i for i, n in enumerate(self.df["name"])}
+        self._index = {str(n): i for i, n in enumerate(self.df.get("name", ()))}
 
     def __len__(self) -> int:
         return len(self.df)
@@ -272,8 +272,8 @@ def validate_frame(df: pd.DataFrame, source: str, cfg: ObjectsConfig | None = No
         bad("size_x", "size_x/size_y/size_z differ from the bounding box of `geometry`", off)
     width, mass, friction = size[:, :2].min(axis=1), df["mass_kg"].to_numpy(), df["friction"].to_numpy()
     checks = [
-        ("size_x", "grasp width min(size_x, size_y) outside GRASP_WIDTH_RANGE_M "
-         f"{GRASP_WIDTH_RANGE_M}", (width < GRASP_WIDTH_RANGE_M[0] - _TOL) | (width > GRASP_WIDTH_RANGE_M[1] + _TOL)),
+        ("size_x", f"grasp width min(size_x, size_y) outside GRASP_WIDTH_RANGE_M {GRASP_WIDTH_RANGE_M}",
+         (width < GRASP_WIDTH_RANGE_M[0] - _TOL) | (width > GRASP_WIDTH_RANGE_M[1] + _TOL)),
         ("mass_kg", f"heavier than {HEAVY_MASS_KG} kg but narrower than {HEAVY_MIN_GRASP_WIDTH_M} m",
          (mass > HEAVY_MASS_KG) & (width < HEAVY_MIN_GRASP_WIDTH_M - _TOL)),
         ("friction", f"below MIN_FRICTION {MIN_FRICTION} (or HEAVY_MIN_FRICTION {HEAVY_MIN_FRICTION}) for its mass",

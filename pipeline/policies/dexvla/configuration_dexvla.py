@@ -36,7 +36,8 @@ class DexVLAConfig(PreTrainedConfig):
         language_vocab_size: set from the shipped vocabulary when None; fixed in saved checkpoints.
 
     Vision:
-        vision_channels: output channels of the stride-2 conv layers of each camera encoder.
+        vision_channels: output channels of each camera encoder's conv layers: a 4x4 stride-4 stem, then
+            3x3 stride-2 convs.
         vision_token_grid: (rows, cols) of the pooled feature map; rows * cols tokens per camera.
         image_shift_px / image_color_jitter: training-time random shift (pixels) and brightness/contrast jitter.
 
@@ -79,7 +80,7 @@ class DexVLAConfig(PreTrainedConfig):
     language_vocab_size: int | None = None
 
     # Vision.
-    vision_channels: list[int] = field(default_factory=lambda: [16, 32, 64, 64])
+    vision_channels: list[int] = field(default_factory=lambda: [32, 64, 64])
     vision_token_grid: list[int] = field(default_factory=lambda: [2, 3])
     image_shift_px: int = 4
     image_color_jitter: float = 0.1

@@ -127,7 +127,7 @@ class DexVLAModel(nn.Module):
     def encode(self, batch: dict[str, Tensor]) -> Conditioning:
         """Observation -> z_share (trunk) -> z_fused (enhancement, if on) -> expert memory."""
         prefix, key_bias, gate = self.embed_prefix(batch)
-        z_share = self.trunk(prefix, self_bias=key_bias)
+        z_share = self.trunk(prefix, key_bias=key_bias)
         enhanced = self.feature_enhancement(z_share, key_bias) if self.feature_enhancement is not None else None
         z_fused = enhanced.z_fused if enhanced is not None else z_share
         return Conditioning(self.condition_proj(z_fused), key_bias, z_share, gate, enhanced)
@@ -156,7 +156,7 @@ class DexVLAModel(nn.Module):
             parts["tactile_gate"] = cond.tactile_gate.detach()
         return total, parts
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def sample_actions(self, batch: dict[str, Tensor], noise: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
         """Normalised action chunk (B, H, A) integrated from `noise` (B, H, A), and the tactile gate (B,)."""
         cond = self.encode(batch)

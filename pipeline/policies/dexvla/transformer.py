@@ -1,4 +1,8 @@
-"""Pre-norm transformer blocks with per-key additive biases (padding masks and the tactile gate share one path)."""
+"""Pre-norm transformer blocks with per-key additive biases (padding masks and the tactile gate share one path).
+
+Blocks built with a `memory_dim` attend, in one attention, to a memory's keys/values and to their own
+tokens: pi0's action expert, whose action tokens see the cached prefix and each other.
+"""
 
 from __future__ import annotations
 
@@ -6,74 +10,64 @@ import torch
 from torch import Tensor, nn
 from torch.nn import functional as F  # noqa: N812
 
+KeyValue = tuple[Tensor, Tensor]  # each (B, heads, S, head_dim)
 
-class MultiHeadAttention(nn.Module):
-    """Scaled dot-product attention; `key_bias` (B, S) is added to every query's score for key s.
+
+class Attention(nn.Module):
+    """Multi-head attention over [memory keys (optional); own keys] with additive key biases.
 
     A bias of -inf removes a key (padding); log(w) scales a key's attention weight by w before
     renormalisation, which is how the phase gate lets tactile tokens in or keeps them out.
     """
 
-    def __init__(self, dim: int, n_heads: int, dropout: float, context_dim: int | None = None) -> None:
+    def __init__(self, dim: int, n_heads: int, dropout: float, memory_dim: int | None = None) -> None:
         super().__init__()
         if dim % n_heads != 0:
             raise ValueError(f"dim={dim} is not divisible by n_heads={n_heads}")
-        self.n_heads = n_heads
-        self.dropout = dropout
-        self.q_proj = nn.Linear(dim, dim)
-        self.kv_proj = nn.Linear(context_dim or dim, 2 * dim)
+        self.n_heads, self.dropout = n_heads, dropout
+        self.qkv_proj = nn.Linear(dim, 3 * dim)
+        self.memory_kv_proj = nn.Linear(memory_dim, 2 * dim) if memory_dim else None
         self.out_proj = nn.Linear(dim, dim)
 
-    def forward(self, x: Tensor, context: Tensor | None = None, key_bias: Tensor | None = None) -> Tensor:
-        """x: (B, L, D); context: (B, S, Dc) (defaults to x); key_bias: (B, S) float -> (B, L, D)."""
-        context = x if context is None else context
+    def memory_kv(self, memory: Tensor) -> KeyValue:
+        """memory: (B, S, Dm) -> keys and values, each (B, heads, S, head_dim), reusable across calls."""
+        if self.memory_kv_proj is None:
+            raise ValueError("this attention was built without a memory")
+        b, s, _ = memory.shape
+        k, v = self.memory_kv_proj(memory).view(b, s, 2, self.n_heads, -1).permute(2, 0, 3, 1, 4)
+        return k, v
+
+    def forward(self, x: Tensor, key_bias: Tensor | None = None, memory_kv: KeyValue | None = None) -> Tensor:
+        """x: (B, L, D); memory_kv from `memory_kv`, (B, h, S, hd) each; key_bias: (B, S + L) over
+        [memory keys; own keys] when a memory is given, else (B, L) -> (B, L, D)."""
         b, length, dim = x.shape
-        hd = dim // self.n_heads
-        q = self.q_proj(x).view(b, length, self.n_heads, hd).transpose(1, 2)
-        k, v = self.kv_proj(context).view(b, context.shape[1], 2, self.n_heads, hd).permute(2, 0, 3, 1, 4)
+        q, k, v = self.qkv_proj(x).view(b, length, 3, self.n_heads, dim // self.n_heads).permute(2, 0, 3, 1, 4)
+        if memory_kv is not None:
+            k = torch.cat([memory_kv[0], k], dim=2)
+            v = torch.cat([memory_kv[1], v], dim=2)
         mask = None if key_bias is None else key_bias[:, None, None, :].to(q.dtype)
-        out = F.scaled_dot_product_attention(
-            q, k, v, attn_mask=mask, dropout_p=self.dropout if self.training else 0.0
-        )
+        out = F.scaled_dot_product_attention(q, k, v, attn_mask=mask, dropout_p=self.dropout if self.training else 0.0)
         return self.out_proj(out.transpose(1, 2).reshape(b, length, dim))
 
 
 class TransformerBlock(nn.Module):
-    """x += SelfAttn(LN x); optionally x += CrossAttn(LN x, memory); x += MLP(LN x)."""
+    """x += Attn(LN x [, memory]); x += MLP(LN x)."""
 
     def __init__(
-        self,
-        dim: int,
-        n_heads: int,
-        dim_feedforward: int,
-        dropout: float,
-        cross_attention: bool = False,
-        memory_dim: int | None = None,
+        self, dim: int, n_heads: int, dim_feedforward: int, dropout: float, memory_dim: int | None = None
     ) -> None:
         super().__init__()
-        self.self_norm = nn.LayerNorm(dim)
-        self.self_attn = MultiHeadAttention(dim, n_heads, dropout)
-        self.cross_norm = nn.LayerNorm(dim) if cross_attention else None
-        self.cross_attn = MultiHeadAttention(dim, n_heads, dropout, memory_dim) if cross_attention else None
+        self.attn_norm = nn.LayerNorm(dim)
+        self.attn = Attention(dim, n_heads, dropout, memory_dim)
         self.mlp_norm = nn.LayerNorm(dim)
         self.mlp = nn.Sequential(
             nn.Linear(dim, dim_feedforward), nn.GELU(), nn.Dropout(dropout), nn.Linear(dim_feedforward, dim)
         )
         self.residual_dropout = nn.Dropout(dropout)
 
-    def forward(
-        self,
-        x: Tensor,
-        self_bias: Tensor | None = None,
-        memory: Tensor | None = None,
-        memory_bias: Tensor | None = None,
-    ) -> Tensor:
-        """x: (B, L, D); self_bias: (B, L); memory: (B, S, Dm); memory_bias: (B, S) -> (B, L, D)."""
-        x = x + self.residual_dropout(self.self_attn(self.self_norm(x), key_bias=self_bias))
-        if self.cross_attn is not None:
-            if memory is None:
-                raise ValueError("this block cross-attends and needs a memory")
-            x = x + self.residual_dropout(self.cross_attn(self.cross_norm(x), memory, memory_bias))
+    def forward(self, x: Tensor, key_bias: Tensor | None = None, memory_kv: KeyValue | None = None) -> Tensor:
+        """x: (B, L, D) -> (B, L, D); key_bias as in Attention.forward."""
+        x = x + self.residual_dropout(self.attn(self.attn_norm(x), key_bias, memory_kv))
         return x + self.residual_dropout(self.mlp(self.mlp_norm(x)))
 
 
@@ -87,26 +81,33 @@ class Transformer(nn.Module):
         n_heads: int,
         dim_feedforward: int,
         dropout: float,
-        cross_attention: bool = False,
         memory_dim: int | None = None,
     ) -> None:
         super().__init__()
         self.layers = nn.ModuleList(
-            TransformerBlock(dim, n_heads, dim_feedforward, dropout, cross_attention, memory_dim)
-            for _ in range(n_layers)
+            TransformerBlock(dim, n_heads, dim_feedforward, dropout, memory_dim) for _ in range(n_layers)
         )
         self.final_norm = nn.LayerNorm(dim)
+
+    def memory_kv(self, memory: Tensor) -> list[KeyValue]:
+        """Per-layer memory keys/values: computed once per observation, reused over the Euler steps."""
+        return [layer.attn.memory_kv(memory) for layer in self.layers]
 
     def forward(
         self,
         x: Tensor,
-        self_bias: Tensor | None = None,
-        memory: Tensor | None = None,
+        key_bias: Tensor | None = None,
+        memory_kv: list[KeyValue] | None = None,
         memory_bias: Tensor | None = None,
     ) -> Tensor:
-        """x: (B, L, D) -> (B, L, D)."""
-        for layer in self.layers:
-            x = layer(x, self_bias, memory, memory_bias)
+        """x: (B, L, D); key_bias: (B, L) on own tokens; memory_bias: (B, S) on memory keys -> (B, L, D)."""
+        if memory_kv is not None and (memory_bias is not None or key_bias is not None):
+            b, length = x.shape[:2]
+            own = key_bias if key_bias is not None else x.new_zeros(b, length)
+            mem = memory_bias if memory_bias is not None else x.new_zeros(b, memory_kv[0][0].shape[2])
+            key_bias = torch.cat([mem, own], dim=1)
+        for i, layer in enumerate(self.layers):
+            x = layer(x, key_bias, None if memory_kv is None else memory_kv[i])
         return self.final_norm(x)
 
 

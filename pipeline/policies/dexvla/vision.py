@@ -45,18 +45,24 @@ class ImageAugmentation(nn.Module):
 
 
 class CameraEncoder(nn.Module):
-    """Strided conv stack -> adaptive pooling to a token grid -> linear projection + position embedding.
+    """Patchify stem (4x4, stride 4) -> 3x3 stride-2 convs -> pooling to a token grid -> projection + position.
 
-    (B, 3, H, W) float in [0, 1] -> (B, grid_h * grid_w, dim) image tokens.
+    (B, 3, H, W) float in [0, 1] -> (B, grid_h * grid_w, dim) image tokens. At 96x128 the default
+    channels [32, 64, 64] give a 6x8 map before pooling; the stem keeps one-core inference near 1 ms.
     """
 
     def __init__(self, channels: Sequence[int], token_grid: Sequence[int], dim: int) -> None:
         super().__init__()
         layers: list[nn.Module] = []
         c_in = 3
-        for c_out in channels:
+        for i, c_out in enumerate(channels):
+            conv = (
+                nn.Conv2d(c_in, c_out, kernel_size=4, stride=4)
+                if i == 0
+                else nn.Conv2d(c_in, c_out, kernel_size=3, stride=2, padding=1)
+            )
             layers += [
-                nn.Conv2d(c_in, c_out, kernel_size=3, stride=2, padding=1),
+                conv,
                 nn.GroupNorm(num_groups=_groups(c_out), num_channels=c_out),
                 nn.GELU(),
             ]

@@ -1,0 +1,1 @@
+"""Benchmarks: each writes JSON under reports/bench/ (run as python -m benchmarks.<name>)."""

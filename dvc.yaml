@@ -1,0 +1,45 @@
+# The dexcopilot DAG. Each stage: `python -m stages.<name>` reads its params section(s).
+stages:
+  objects:
+    cmd: python -m stages.objects
+    deps:
+      - pipeline/sim/objects.py
+      - pipeline/sim/object_kinds.py
+      - pipeline/sim/object_geometry.py
+      - stages/objects.py
+    params:
+      - seed
+      - objects
+    outs:
+      - data/objects/catalog.parquet
+    metrics:
+      - reports/objects/summary.json:
+          cache: false
+
+  grasp_check:
+    cmd: python -m stages.grasp_check
+    deps:
+      - data/objects/catalog.parquet
+      - pipeline/sim
+      - stages/grasp_check.py
+    params:
+      - seed
+      - sim
+      - grasp_check
+    metrics:
+      - reports/sim/grasp_check.json:
+          cache: false
+
+  bench_sim:
+    cmd: python -m benchmarks.sim
+    deps:
+      - data/objects/catalog.parquet
+      - reports/sim/grasp_check.json
+      - pipeline/sim
+      - benchmarks/sim.py
+    params:
+      - sim
+      - bench
+    metrics:
+      - reports/bench/sim.json:
+          cache: false

@@ -1,0 +1,271 @@
+"""The one training entry point for LeRobot policies: seeded, resumable, validated on held-out episodes, SFT-aware."""
+
+from __future__ import annotations
+
+import copy
+import csv
+import json
+import logging
+import math
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+from lerobot.common.train_utils import load_training_state, save_training_state, update_last_checkpoint
+from lerobot.configs import PreTrainedConfig
+from lerobot.datasets import EpisodeAwareSampler, compute_sampler_state
+from lerobot.datasets.dataset_metadata import LeRobotDatasetMetadata
+from lerobot.datasets.factory import resolve_delta_timestamps
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+from lerobot.policies.factory import make_policy, make_pre_post_processors
+from lerobot.policies.pretrained import PreTrainedPolicy
+from lerobot.utils.collate import lerobot_collate_fn
+from lerobot.utils.constants import CHECKPOINTS_DIR, LAST_CHECKPOINT_LINK, PRETRAINED_MODEL_DIR
+from lerobot.utils.random_utils import set_seed
+from safetensors.torch import load_model
+from tqdm.auto import tqdm
+
+import pipeline.policies.dexvla  # noqa: F401  (registers the dexvla policy type)
+from pipeline.errors import ConfigError
+from pipeline.policies.dexvla.finetune import InitReport, init_from_base
+from pipeline.seeding import rng
+
+logger = logging.getLogger(__name__)
+CURVE_FILE = "train_curve.csv"
+SUMMARY_FILE = "train_summary.json"
+CURVE_COLUMNS = ("step", "train_loss", "val_loss", "lr")
+
+
+@dataclass
+class TrainResult:
+    """Where a run left its model and what it measured. `init` says what came from the base checkpoint."""
+
+    out_dir: Path
+    pretrained_dir: Path
+    steps: int
+    train_loss: float
+    val_loss: float | None
+    samples_per_s: float
+    train_episodes: list[int]
+    val_episodes: list[int]
+    init: InitReport | None
+
+
+def split_episodes(n_episodes: int, val_episodes: int | Sequence[int], seed: int) -> tuple[list[int], list[int]]:
+    """Hold out whole episodes: `val_episodes` is a count (drawn from the seed) or explicit episode indices."""
+    if isinstance(val_episodes, int):
+        if not 0 <= val_episodes < n_episodes:
+            raise ConfigError(f"val_episodes={val_episodes} must leave training episodes out of {n_episodes}")
+        val = sorted(int(i) for i in rng(seed, "val_episodes").choice(n_episodes, size=val_episodes, replace=False))
+    else:
+        val = sorted({int(i) for i in val_episodes})
+        if any(not 0 <= i < n_episodes for i in val) or len(val) >= n_episodes:
+            raise ConfigError(f"val_episodes={val} must be episode indices in [0, {n_episodes}) leaving some to train on")
+    return [i for i in range(n_episodes) if i not in set(val)], val
+
+
+def _open(repo_id: str, root: Path, episodes: list[int], cfg: PreTrainedConfig) -> LeRobotDataset:
+    meta = LeRobotDatasetMetadata(repo_id, root=root)
+    deltas = resolve_delta_timestamps(cfg, meta)
+    return LeRobotDataset(repo_id, root=root, episodes=episodes, delta_timestamps=deltas, video_backend="pyav")
+
+
+def _batches(loader: torch.utils.data.DataLoader) -> Iterator[dict[str, Any]]:
+    while True:  # each pass advances the sampler's epoch
+        yield from loader
+
+
+@torch.no_grad()
+def _validate(policy: PreTrainedPolicy, preprocessor: Any, loader: Any, seed: int, max_batches: int | None) -> float:
+    """Mean loss over held-out frames with fixed noise and flow times, leaving the training RNG untouched."""
+    policy.eval()
+    total, count = 0.0, 0
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        for i, batch in enumerate(loader):
+            if max_batches is not None and i >= max_batches:
+                break
+            per_sample, _ = policy.forward(preprocessor(batch), reduction="none")
+            total += float(per_sample.sum())
+            count += per_sample.numel()
+    policy.train()
+    return total / max(count, 1)
+
+
+def _save(policy: PreTrainedPolicy, pre: Any, post: Any, directory: Path) -> None:
+    policy.save_pretrained(directory)
+    pre.save_pretrained(directory)
+    post.save_pretrained(directory)
+
+
+def _write_curve(path: Path, rows: list[dict[str, float | int | None]]) -> None:
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=CURVE_COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def _read_curve(path: Path, up_to_step: int) -> list[dict[str, float | int | None]]:
+    if not path.is_file():
+        return []
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    def num(v: str) -> float | None:
+        return None if v in ("", None) else float(v)
+    return [
+        {"step": int(r["step"]), "train_loss": num(r["train_loss"]), "val_loss": num(r["val_loss"]), "lr": num(r["lr"])}
+        for r in rows
+        if int(r["step"]) <= up_to_step
+    ]
+
+
+def train(
+    policy_config: PreTrainedConfig,
+    dataset: LeRobotDataset | str | Path,
+    out_dir: str | Path,
+    *,
+    steps: int,
+    batch_size: int = 32,
+    seed: int = 0,
+    val_episodes: int | Sequence[int] = 0,
+    checkpoint_every: int = 0,
+    resume: bool = False,
+    init_from: str | Path | None = None,
+    repo_id: str | None = None,
+    log_every: int | None = None,
+    val_max_batches: int | None = 8,
+    num_workers: int = 0,
+    progress: bool = True,
+) -> TrainResult:
+    """Train a LeRobot policy (built with LeRobot's own make_policy) on a LeRobot dataset.
+
+    Args:
+        policy_config: e.g. DexVLAConfig(...); copied, its input/output features are set from the dataset.
+        dataset: a LeRobotDataset, or the root folder of one (`repo_id` defaults to `local/<folder name>`).
+        out_dir: receives `checkpoints/<step>/`, `pretrained_model/` (final), `train_curve.csv`
+            (step, train_loss, val_loss, lr) and `train_summary.json` for DVC plots / metrics.
+        steps: optimiser steps in total (a resumed run continues up to this number).
+        val_episodes: episodes held out for validation: a count drawn from `seed`, or explicit indices.
+        checkpoint_every: save a resumable checkpoint every this many steps (0 = only at the end).
+        resume: continue from `out_dir/checkpoints/last` (weights, optimiser, scheduler, RNG, data order).
+        init_from: SFT from a base checkpoint: matching tensors load, the rest start fresh (see InitReport).
+        log_every: steps between curve rows (default steps // 50); each row validates on `val_max_batches`.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if isinstance(dataset, LeRobotDataset):
+        repo_id, root = dataset.repo_id, Path(dataset.root)
+    else:
+        root = Path(dataset)
+        repo_id = repo_id or f"local/{root.name}"
+    meta = LeRobotDatasetMetadata(repo_id, root=root)
+    train_eps, val_eps = split_episodes(meta.total_episodes, val_episodes, seed)
+    log_every = log_every or max(1, steps // 50)
+
+    cfg = copy.deepcopy(policy_config)
+    cfg.input_features, cfg.output_features, cfg.pretrained_path = {}, {}, None
+    set_seed(seed)
+    policy = make_policy(cfg, ds_meta=meta)
+    pre, post = make_pre_post_processors(cfg, dataset_stats=meta.stats)
+    optim_cfg = cfg.get_optimizer_preset()
+    optimizer = optim_cfg.build(policy.get_optim_params())
+    sched_cfg = cfg.get_scheduler_preset()
+    scheduler = sched_cfg.build(optimizer, steps) if sched_cfg is not None else None
+
+    step, init = 0, None
+    last = out / CHECKPOINTS_DIR / LAST_CHECKPOINT_LINK
+    if resume and last.exists():
+        load_model(policy, str(last / PRETRAINED_MODEL_DIR / "model.safetensors"))
+        step, optimizer, scheduler = load_training_state(last, optimizer, scheduler)
+        logger.info("resumed from %s at step %d", last.resolve(), step)
+    else:
+        if resume:
+            logger.info("resume requested but %s has no checkpoint; starting at step 0", out)
+        if init_from is not None:
+            init = init_from_base(policy, init_from, cfg.type)
+            init.to_json(out / "init_report.json")
+    rows = _read_curve(out / CURVE_FILE, step) if step else []
+
+    train_ds = _open(repo_id, root, train_eps, cfg)
+    sampler = EpisodeAwareSampler(
+        meta.episodes["dataset_from_index"],
+        meta.episodes["dataset_to_index"],
+        episode_indices_to_use=train_eps,
+        shuffle=True,
+        seed=seed,
+        absolute_to_relative_idx=train_ds.absolute_to_relative_idx,
+    )
+    if step:
+        sampler.load_state_dict(compute_sampler_state(step, len(sampler), batch_size, 1))
+    collate = lerobot_collate_fn if meta.has_language_columns else None
+    # A generator of its own keeps the loader from drawing its base seed from the global RNG.
+    loader = torch.utils.data.DataLoader(
+        train_ds, batch_size=batch_size, sampler=sampler, num_workers=num_workers, collate_fn=collate,
+        generator=torch.Generator().manual_seed(seed),
+    )
+    val_loader = None
+    if val_eps:
+        val_ds = _open(repo_id, root, val_eps, cfg)
+        val_loader = torch.utils.data.DataLoader(val_ds, batch_size=batch_size, shuffle=False, num_workers=num_workers, collate_fn=collate)
+
+    def checkpoint(at: int) -> None:
+        ckpt = out / CHECKPOINTS_DIR / f"{at:06d}"
+        _save(policy, pre, post, ckpt / PRETRAINED_MODEL_DIR)
+        save_training_state(ckpt, at, optimizer, scheduler, num_processes=1, batch_size=batch_size)
+        update_last_checkpoint(ckpt)
+        _write_curve(out / CURVE_FILE, rows)
+
+    policy.train()
+    window: list[float] = []
+    train_time, samples = 0.0, 0
+    bar = tqdm(total=steps, initial=step, desc=f"train {cfg.type}", disable=not progress, dynamic_ncols=True)
+    batches = _batches(loader)
+    while step < steps:
+        batch = next(batches)
+        t0 = time.perf_counter()
+        loss, _ = policy.forward(pre(batch))
+        loss.backward()
+        if optim_cfg.grad_clip_norm > 0:
+            torch.nn.utils.clip_grad_norm_(policy.parameters(), optim_cfg.grad_clip_norm)
+        optimizer.step()
+        optimizer.zero_grad(set_to_none=True)
+        if scheduler is not None:
+            scheduler.step()
+        train_time += time.perf_counter() - t0
+        samples += len(batch["index"])
+        step += 1
+        window.append(float(loss))
+        bar.update(1)
+        bar.set_postfix(loss=f"{window[-1]:.4f}")
+        if step % log_every == 0 or step == steps:
+            val = _validate(policy, pre, val_loader, seed, val_max_batches) if val_loader is not None else None
+            rows.append({"step": step, "train_loss": sum(window) / len(window), "val_loss": val, "lr": optimizer.param_groups[0]["lr"]})
+            window = []
+        if checkpoint_every and step % checkpoint_every == 0 and step < steps:
+            checkpoint(step)
+    bar.close()
+
+    checkpoint(step)
+    final_dir = out / PRETRAINED_MODEL_DIR
+    _save(policy, pre, post, final_dir)
+    val_loss = _validate(policy, pre, val_loader, seed, None) if val_loader is not None else None
+    train_loss = rows[-1]["train_loss"] if rows else math.nan
+    result = TrainResult(out, final_dir, step, float(train_loss), val_loss, samples / train_time if train_time else 0.0, train_eps, val_eps, init)
+    summary = {
+        "policy_type": cfg.type,
+        "steps": step,
+        "batch_size": batch_size,
+        "seed": seed,
+        "train_loss": result.train_loss,
+        "val_loss": val_loss,
+        "samples_per_s": result.samples_per_s,
+        "n_parameters": sum(p.numel() for p in policy.parameters()),
+        "train_episodes": train_eps,
+        "val_episodes": val_eps,
+        "init_from": None if init is None else init.base,
+    }
+    (out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
+    return result

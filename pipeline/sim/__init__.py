@@ -1,0 +1,1 @@
+"""The simulated world: UR3e arm, tactile hands, objects, cameras, scenes and the env."""

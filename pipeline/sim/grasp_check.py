@@ -1,0 +1,134 @@
+"""Grasp physics check: can the hand, scripted, lift and hold each catalog object in handheld mode?"""
+
+from __future__ import annotations
+
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from pipeline.config import GraspCheckConfig, SimConfig, replace
+from pipeline.seeding import derive_seed
+from pipeline.sim.env import DexEnv, EnvOptions
+from pipeline.sim.grasp_planner import closing_synergy, top_down_pregrasp
+from pipeline.sim.objects import Catalog, load_catalog
+from pipeline.sim.physics import matrix_from_quat
+
+APPROACH_M = 0.08
+APPROACH_S = 0.6
+SETTLE_S = 0.3
+LIFT_S = 1.0
+
+
+@dataclass(frozen=True)
+class GraspResult:
+    name: str
+    held: bool
+    lift_m: float
+    slip_mm: float  # object displacement in the hand frame over the hold
+    peak_tip_force_n: float
+    split: str
+    family: str
+
+
+def _interp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
+    s = 10 * t**3 - 15 * t**4 + 6 * t**5  # minimum-jerk profile
+    return a + (b - a) * s
+
+
+def grasp_trial(sim: SimConfig, catalog: Catalog, name: str, cfg: GraspCheckConfig, seed: int) -> GraspResult:
+    """Approach, close, lift `cfg.lift_m`, hold `cfg.hold_s`; measure what stayed in the hand."""
+    sim = replace(sim, render=False, tactile=True)
+    env = DexEnv(sim, catalog, EnvOptions(mode="handheld", scene="single", max_time_s=60.0))
+    row = catalog.row(name)
+    obs, _ = env.reset(seed=derive_seed(seed, "grasp_check", name), options={"objects": [name]})
+    pregrasp = top_down_pregrasp(env.hand, obs["object_pose"].astype(float), (row.size_x, row.size_y, row.size_z))
+    above = pregrasp.copy()
+    above[2] += APPROACH_M
+    obs, _ = env.reset(seed=derive_seed(seed, "grasp_check", name), options={"objects": [name], "hand_pose": above})
+    hz = sim.control_hz
+    open_q = closing_synergy(env.hand, 0.0)
+    peak = 0.0
+
+    def tick(base: np.ndarray, alpha: float) -> dict:
+        nonlocal peak
+        o, *_ , info = env.step({"base": base, "hand": closing_synergy(env.hand, alpha)})
+        peak = max(peak, float(np.linalg.norm(o["tactile_force"], axis=1).max()))
+        o["_info"] = info
+        return o
+
+    n = int(APPROACH_S * hz)
+    for k in range(n):
+        obs = tick(_interp(above, pregrasp, (k + 1) / n), 0.0)
+    n = int(cfg.close_s * hz)
+    for k in range(n):
+        obs = tick(pregrasp, (k + 1) / n)
+    for _ in range(int(SETTLE_S * hz)):
+        obs = tick(pregrasp, 1.0)
+    start_z = float(obs["object_pose"][2])
+    lifted = pregrasp.copy()
+    lifted[2] += cfg.lift_m
+    n = int(LIFT_S * hz)
+    for k in range(n):
+        obs = tick(_interp(pregrasp, lifted, (k + 1) / n), 1.0)
+    rel0 = _in_hand(obs)
+    for _ in range(int(cfg.hold_s * hz)):
+        obs = tick(lifted, 1.0)
+    rel1 = _in_hand(obs)
+    lift = float(obs["object_pose"][2]) - start_z
+    grasped = bool(obs["_info"]["success"]["grasped"])
+    env.close()
+    del open_q
+    return GraspResult(
+        name=name, held=bool(grasped and lift >= cfg.held_min_lift_m), lift_m=round(lift, 4),
+        slip_mm=round(1000 * float(np.linalg.norm(rel1 - rel0)), 3), peak_tip_force_n=round(peak, 3),
+        split=str(row.split), family=str(row.family),
+    )  # fmt: skip
+
+
+def _in_hand(obs: dict) -> np.ndarray:
+    R = matrix_from_quat(obs["ee_pose"][3:].astype(float))
+    return R.T @ (obs["object_pose"][:3].astype(float) - obs["ee_pose"][:3].astype(float))
+
+
+def _worker(args: tuple) -> GraspResult:
+    sim, catalog_path, name, cfg, seed = args
+    return grasp_trial(sim, load_catalog(catalog_path), name, cfg, seed)
+
+
+def run_grasp_check(sim: SimConfig, catalog_path: Path, cfg: GraspCheckConfig, seed: int, workers: int) -> dict:
+    """Every catalog object (or the first `cfg.max_objects`), in `workers` processes."""
+    catalog = load_catalog(catalog_path)
+    names = catalog.names()
+    if cfg.max_objects:
+        names = names[: cfg.max_objects]
+    jobs = [(sim, str(catalog_path), n, cfg, seed) for n in names]
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        results = list(tqdm(pool.map(_worker, jobs), total=len(jobs), desc="grasp check", unit="object"))
+    held = [r for r in results if r.held]
+    by_family: dict[str, list[int]] = {}
+    for r in results:
+        by_family.setdefault(r.family, [0, 0])
+        by_family[r.family][0] += int(r.held)
+        by_family[r.family][1] += 1
+    return {
+        "summary": {
+            "objects": len(results),
+            "held": len(held),
+            "held_fraction": round(len(held) / max(len(results), 1), 4),
+            "median_slip_mm_held": round(float(np.median([r.slip_mm for r in held])), 3) if held else None,
+            "median_peak_tip_force_n": round(float(np.median([r.peak_tip_force_n for r in results])), 3),
+            "held_by_family": {f: f"{h}/{t}" for f, (h, t) in sorted(by_family.items())},
+            "protocol": f"handheld, scripted top-down pre-grasp, close {cfg.close_s}s, lift {cfg.lift_m} m, hold {cfg.hold_s} s",
+        },
+        "objects": [r.__dict__ for r in results],
+    }
+
+
+def write_report(report: dict, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(report, indent=2) + "\n")

@@ -1,0 +1,54 @@
+"""Scripted top-down pre-grasp for the handheld hand: palm over the object, fingers across its
+narrow side, thumb on the near face. Used by the grasp physics check and as a reference grasp."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.sim.hands.spec import HandSpec
+from pipeline.sim.physics import matrix_from_quat, quat_from_matrix
+
+PALM_GAP_M = 0.005  # palm surface above the object's top
+THUMB_CLEARANCE_M = 0.075  # lowest palm height that keeps the open thumb off the table
+FINGER_CLEARANCE_M = 0.005  # gap between the object's far face and the curling fingers
+
+
+def palm_down_rotation(finger_dir: np.ndarray) -> np.ndarray:
+    """(3, 3) hand orientation: palmar side (+y) down, fingers (+z) along horizontal `finger_dir`."""
+    z = np.array([finger_dir[0], finger_dir[1], 0.0])
+    z /= np.linalg.norm(z)
+    y = np.array([0.0, 0.0, -1.0])
+    x = np.cross(y, z)
+    return np.stack([x, y, z], axis=1)
+
+
+def top_down_pregrasp(hand: HandSpec, object_pose: np.ndarray, size_xyz: tuple[float, float, float]) -> np.ndarray:
+    """(7,) hand base pose [pos, quat] over an object at `object_pose` (bounding-box centre, quat).
+
+    The fingers point along the object's narrower horizontal axis so the thumb and fingers oppose
+    across its grasp width; the object sits under the palm just inside the finger roots.
+    """
+    R_obj = matrix_from_quat(object_pose[3:])
+    sx, sy, sz = size_xyz
+    axis = R_obj[:, 0] if sx <= sy else R_obj[:, 1]
+    if abs(axis[2]) > 0.9:  # tipped over: use whichever body axis is most horizontal
+        axis = min((R_obj[:, i] for i in range(3)), key=lambda a: abs(a[2]))
+    # extents in the world: bounding box of the rotated box
+    half_world = np.abs(R_obj) @ (0.5 * np.array(size_xyz))
+    width = 2 * float(abs(axis[:2] / np.linalg.norm(axis[:2])) @ half_world[:2])
+    R = palm_down_rotation(axis)
+    finger_root_z = min(f.base_pos[2] for f in hand.fingers if f.name != "thumb")
+    finger_r = max(f.segments[0].radius for f in hand.fingers)
+    grasp_z = finger_root_z - finger_r - FINGER_CLEARANCE_M - width / 2  # object centre along hand z
+    top = float(object_pose[2] + half_world[2])
+    palm_half_thickness = hand.palm_half_size[1]
+    palm_height = max(top + PALM_GAP_M, THUMB_CLEARANCE_M)
+    centre = np.array([object_pose[0], object_pose[1], palm_height + palm_half_thickness])
+    pos = centre - R[:, 2] * grasp_z
+    return np.concatenate([pos, quat_from_matrix(R)])
+
+
+def closing_synergy(hand: HandSpec, alpha: float) -> np.ndarray:
+    """(n_act,) joint targets along the open -> closed power-grasp synergy, alpha in [0, 1]."""
+    a = float(np.clip(alpha, 0.0, 1.0))
+    return np.array([(1 - a) * hand.open_pose[x.name] + a * hand.closed_pose[x.name] for x in hand.actuators])

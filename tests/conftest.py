@@ -1,0 +1,24 @@
+"""Shared fixtures: an in-memory object catalog and offline settings for every test."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+os.environ.setdefault("HF_DATASETS_OFFLINE", "1")
+
+import pytest  # noqa: E402
+
+from pipeline.config import ObjectsConfig, SimConfig  # noqa: E402
+from pipeline.sim.objects import Catalog, make_catalog  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def catalog() -> Catalog:
+    return Catalog(make_catalog(ObjectsConfig(), seed=0))
+
+
+@pytest.fixture(scope="session")
+def sim() -> SimConfig:
+    return SimConfig()

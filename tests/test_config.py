@@ -1,0 +1,63 @@
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pipeline.config import Params, load_params
+from pipeline.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _write(tmp_path: Path, data) -> Path:
+    p = tmp_path / "params.yaml"
+    p.write_text(yaml.safe_dump(data) if not isinstance(data, str) else data)
+    return p
+
+
+def _defaults() -> dict:
+    return yaml.safe_load((ROOT / "params.yaml").read_text())
+
+
+def test_default_params_load():
+    params = load_params(ROOT / "params.yaml")
+    assert isinstance(params, Params)
+    assert params.sim.timestep == pytest.approx(1 / 480)
+    assert params.objects.n_hand_train == 60 and params.objects.n_arm_train == 20
+    assert isinstance(params.sim.cameras, tuple)
+
+
+def test_unknown_key_names_file_and_key(tmp_path):
+    raw = _defaults()
+    raw["sim"]["substepz"] = 3
+    with pytest.raises(ConfigError, match=r"params.yaml: unknown key 'sim.substepz'"):
+        load_params(_write(tmp_path, raw))
+
+
+def test_missing_key_names_key_and_type(tmp_path):
+    raw = _defaults()
+    del raw["objects"]["n_unseen"]
+    with pytest.raises(ConfigError, match=r"missing key 'objects.n_unseen' \(int\)"):
+        load_params(_write(tmp_path, raw))
+
+
+def test_wrong_type_names_expected_type(tmp_path):
+    raw = _defaults()
+    raw["sim"]["substeps"] = "sixteen"
+    with pytest.raises(ConfigError, match=r"key 'sim.substeps': expected int, got 'sixteen'"):
+        load_params(_write(tmp_path, raw))
+    raw = _defaults()
+    raw["objects"]["mass_range_kg"] = [0.02]
+    with pytest.raises(ConfigError, match=r"objects.mass_range_kg"):
+        load_params(_write(tmp_path, raw))
+
+
+def test_bad_value_and_bad_yaml(tmp_path):
+    raw = _defaults()
+    raw["sim"]["control_hz"] = -1
+    with pytest.raises(ConfigError, match="sim.control_hz"):
+        load_params(_write(tmp_path, raw))
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_params(_write(tmp_path, "sim: [unclosed"))
+    with pytest.raises(ConfigError, match="params file not found"):
+        load_params(tmp_path / "nope.yaml")
