@@ -154,6 +154,8 @@ def train(
         init_from: SFT from a base checkpoint: matching tensors load, the rest start fresh (see InitReport).
         log_every: steps between curve rows (default steps // 50); each row validates on `val_max_batches`.
     """
+    if steps < 1 or batch_size < 1:
+        raise ConfigError(f"steps={steps} and batch_size={batch_size} must be >= 1")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if isinstance(dataset, LeRobotDataset):

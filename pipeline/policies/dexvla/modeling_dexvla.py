@@ -216,8 +216,8 @@ class DexVLAPolicy(PreTrainedPolicy):
     def forward(self, batch: dict[str, Tensor], reduction: str = "mean") -> tuple[Tensor, dict[str, Any]]:
         """Training loss L_total (scalar, or (B,) with reduction='none') and logging-friendly parts."""
         per_sample, parts = self.model.compute_loss(batch)
-        info: dict[str, Any] = {k: float(v.mean()) for k, v in parts.items()}
-        info["loss"] = float(per_sample.mean())
+        info: dict[str, Any] = {k: float(v.detach().mean()) for k, v in parts.items()}
+        info["loss"] = float(per_sample.detach().mean())
         if reduction == "none":
             return per_sample, info
         return per_sample.mean(), info

@@ -1,0 +1,84 @@
+"""Env smoke tests per mode and scene, determinism, occlusion, success signals, clear errors."""
+
+import numpy as np
+import pytest
+
+from pipeline.config import GraspCheckConfig, SimConfig, replace
+from pipeline.errors import UnknownNameError
+from pipeline.sim.env import DexEnv, EnvOptions
+from pipeline.sim.grasp_check import grasp_trial
+from pipeline.sim.scenes import SCENES
+
+
+@pytest.mark.parametrize("mode", ["handheld", "arm"])
+@pytest.mark.parametrize("scene,n,placement", [("single", 1, "default"), ("clutter", 4, "default"), ("pick_place", 2, "default"), ("single", 1, "corner"), ("single", 1, "orientation")])
+def test_env_smoke(catalog, sim, mode, scene, n, placement):
+    env = DexEnv(sim, catalog, EnvOptions(mode=mode, scene=scene, n_objects=n, placement=placement, split="arm_train"))
+    obs, info = env.reset(seed=3)
+    assert env.observation_space.contains(obs) or set(obs) == set(env.observation_space.spaces)
+    assert obs["tactile_raw"].shape == (5, 10, 12, 3) and obs["hand_qpos"].shape == (12,)
+    assert len(info["objects"]) >= 1 and info["objects"][0] in catalog.names("arm_train")
+    action = {"hand": obs["hand_target"]}
+    action |= {"arm": obs["arm_target"]} if mode == "arm" else {"base": obs["ee_pose"]}
+    for _ in range(10):
+        obs, reward, terminated, truncated, info = env.step(action)
+    assert all(np.isfinite(v).all() for v in obs.values())
+    assert set(info["success"]) >= {"grasped", "lifted", "held", "placed"}
+    if scene == "pick_place":
+        assert env.layout.target_region is not None
+    env.close()
+
+
+def test_env_is_deterministic_given_seed(catalog, sim):
+    runs = []
+    for _ in range(2):
+        env = DexEnv(sim, catalog, EnvOptions(mode="arm", scene="clutter", n_objects=3))
+        obs, _ = env.reset(seed=11)
+        for k in range(15):
+            obs, *_ = env.step({"arm": obs["arm_target"] + 0.01 * k, "hand": obs["hand_target"] + 0.02})
+        runs.append(obs)
+    for key in runs[0]:
+        np.testing.assert_array_equal(runs[0][key], runs[1][key])
+
+
+def test_arm_targets_respect_joint_speed_limits(catalog, sim):
+    env = DexEnv(sim, catalog, EnvOptions(mode="arm"))
+    obs, _ = env.reset(seed=0)
+    start = obs["arm_target"].copy()
+    obs, *_ = env.step({"arm": start + 3.0})
+    step = obs["arm_target"] - start
+    assert np.all(step <= np.array([np.pi] * 3 + [2 * np.pi] * 3) / 30 + 1e-6)
+
+
+def test_cameras_and_occlusion(catalog):
+    sim = replace(SimConfig(), render=True, image_height=48, image_width=64)
+    env = DexEnv(sim, catalog, EnvOptions(scene="single", occlusion=(0.1, 0.2)))
+    obs, _ = env.reset(seed=0)
+    for cam in ("scene_left", "scene_right", "wrist"):
+        img = obs[f"image_{cam}"]
+        assert img.shape == (48, 64, 3) and img.dtype == np.uint8 and img.std() > 1.0
+    hand = {"hand": obs["hand_target"]}
+    occluded = [env.step(hand)[0]["image_scene_left"].any() for _ in range(8)]
+    assert occluded[:2] == [True, True] and not any(occluded[3:5]) and occluded[-1]
+    env.close()
+
+
+def test_scripted_grasp_lifts_and_holds_a_can(catalog, sim):
+    """Success signals on a real grasp: an object the scripted grasp holds is grasped, lifted, held."""
+    cans = [n for n in catalog.names() if catalog.row(n).family == "cylinder"]
+    results = [grasp_trial(sim, catalog, n, GraspCheckConfig(), seed=0) for n in cans[:6]]
+    held = [r for r in results if r.held]
+    assert held, results
+    assert all(r.lift_m > 0.08 and r.slip_mm < 10 for r in held)
+
+
+def test_clear_errors(catalog, sim):
+    with pytest.raises(UnknownNameError, match="unknown mode 'flying'"):
+        DexEnv(sim, catalog, EnvOptions(mode="flying"))
+    with pytest.raises(UnknownNameError, match="unknown scene 'kitchen'; known scenes: " + ", ".join(sorted(SCENES))):
+        DexEnv(sim, catalog, EnvOptions(scene="kitchen"))
+    env = DexEnv(sim, catalog, EnvOptions())
+    with pytest.raises(UnknownNameError, match="unknown object 'unicorn'"):
+        env.reset(seed=0, options={"objects": ["unicorn"]})
+    with pytest.raises(UnknownNameError, match="unknown placement"):
+        DexEnv(sim, catalog, EnvOptions(placement="upside")).reset(seed=0)
