@@ -9,8 +9,8 @@ from pipeline.sim.hands.spec import HandSpec
 from pipeline.sim.physics import matrix_from_quat, quat_from_matrix
 
 PALM_GAP_M = 0.005  # palm surface above the object's top
-THUMB_CLEARANCE_M = 0.075  # lowest palm height that keeps the open thumb off the table
-FINGER_CLEARANCE_M = 0.005  # gap between the object's far face and the curling fingers
+THUMB_CLEARANCE_M = 0.06  # lowest palm height that keeps the open thumb off the table
+FINGER_CLEARANCE_M = -0.004  # far face of the object vs the finger roots (< 0: slightly under them)
 
 
 def palm_down_rotation(finger_dir: np.ndarray) -> np.ndarray:
