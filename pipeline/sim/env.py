@@ -21,7 +21,7 @@ from pipeline.config import SimConfig
 from pipeline.errors import UnknownNameError
 from pipeline.seeding import rng as make_rng
 from pipeline.sim import ur3e_constants as UR
-from pipeline.sim.hand import BASE_BODY, hand_spec
+from pipeline.sim.hand import BASE_BODY, hand_spec, joint_range
 from pipeline.sim.hand import names as hand_names
 from pipeline.sim.objects import Catalog
 from pipeline.sim.scenes import SCENE_OBJECT_COUNT, SCENES, SceneLayout, make_scene
@@ -169,13 +169,7 @@ class DexEnv(gym.Env):
             self._cameras = CameraRig(m, self.sim.cameras, self.sim.image_height, self.sim.image_width, self.sim.shadows)
 
     def _joint_range(self, joint: str) -> tuple[float, float]:
-        short = joint.removeprefix("hand/")
-        for f in self.hand.fingers:
-            for s in f.segments:
-                for j in s.joints:
-                    if j.name == short:
-                        return j.range
-        raise UnknownNameError("hand joint", joint, list(self.hand_names.joints))
+        return joint_range(self.hand, joint.removeprefix("hand/"))
 
     def _observe(self) -> dict[str, np.ndarray]:
         m, d = self.model, self.data

@@ -51,7 +51,6 @@ def grasp_trial(sim: SimConfig, catalog: Catalog, name: str, cfg: GraspCheckConf
     above[2] += APPROACH_M
     obs, _ = env.reset(seed=derive_seed(seed, "grasp_check", name), options={"objects": [name], "hand_pose": above})
     hz = sim.control_hz
-    open_q = closing_synergy(env.hand, 0.0)
     peak = 0.0
 
     def tick(base: np.ndarray, alpha: float) -> dict:
@@ -82,7 +81,6 @@ def grasp_trial(sim: SimConfig, catalog: Catalog, name: str, cfg: GraspCheckConf
     lift = float(obs["object_pose"][2]) - start_z
     grasped = bool(obs["_info"]["success"]["grasped"])
     env.close()
-    del open_q
     return GraspResult(
         name=name, held=bool(grasped and lift >= cfg.held_min_lift_m), lift_m=round(lift, 4),
         slip_mm=round(1000 * float(np.linalg.norm(rel1 - rel0)), 3), peak_tip_force_n=round(peak, 3),

@@ -108,7 +108,7 @@ def add_hand(
     for act in hand.actuators:
         a = spec.add_actuator(name=PREFIX + act.name, target=PREFIX + act.joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         a.set_to_position(kp=act.kp, kv=0.0)
-        joint = _joint_range(hand, act.joint)
+        joint = joint_range(hand, act.joint)
         a.ctrlrange = list(joint)
         a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     for c in hand.couplings:
@@ -120,7 +120,8 @@ def add_hand(
     return base
 
 
-def _joint_range(hand: HandSpec, joint: str) -> tuple[float, float]:
+def joint_range(hand: HandSpec, joint: str) -> tuple[float, float]:
+    """(low, high) rad of a hand joint by its spec name (no 'hand/' prefix)."""
     for f in hand.fingers:
         for s in f.segments:
             for j in s.joints:
