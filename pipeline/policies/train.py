@@ -1,4 +1,4 @@
-"""The one training entry point for LeRobot policies: seeded, resumable, validated on held-out episodes, SFT-aware."""
+"""The one training entry point for LeRobot policies: seeded, resumable, validated on held-out episodes, SFT."""
 
 from __future__ import annotations
 
@@ -30,6 +30,7 @@ from tqdm.auto import tqdm
 
 import pipeline.policies.dexvla  # noqa: F401  (registers the dexvla policy type)
 from pipeline.errors import ConfigError
+from pipeline.policies.dexvla.action_chunks import ActionChunkDataset
 from pipeline.policies.dexvla.finetune import InitReport, init_from_base
 from pipeline.seeding import rng
 
@@ -48,29 +49,47 @@ class TrainResult:
     steps: int
     train_loss: float
     val_loss: float | None
-    samples_per_s: float
+    samples_per_s: float  # wall clock, data loading included
+    compute_samples_per_s: float  # forward, backward and optimiser step only
     train_episodes: list[int]
     val_episodes: list[int]
     init: InitReport | None
 
 
-def split_episodes(n_episodes: int, val_episodes: int | Sequence[int], seed: int) -> tuple[list[int], list[int]]:
+def split_episodes(
+    n_episodes: int, val_episodes: int | Sequence[int], seed: int
+) -> tuple[list[int], list[int]]:
     """Hold out whole episodes: `val_episodes` is a count (drawn from the seed) or explicit episode indices."""
     if isinstance(val_episodes, int):
         if not 0 <= val_episodes < n_episodes:
             raise ConfigError(f"val_episodes={val_episodes} must leave training episodes out of {n_episodes}")
-        val = sorted(int(i) for i in rng(seed, "val_episodes").choice(n_episodes, size=val_episodes, replace=False))
+        val = sorted(
+            int(i) for i in rng(seed, "val_episodes").choice(n_episodes, size=val_episodes, replace=False)
+        )
     else:
         val = sorted({int(i) for i in val_episodes})
         if any(not 0 <= i < n_episodes for i in val) or len(val) >= n_episodes:
-            raise ConfigError(f"val_episodes={val} must be episode indices in [0, {n_episodes}) leaving some to train on")
+            raise ConfigError(
+                f"val_episodes={val} must be episode indices in [0, {n_episodes}) leaving some to train on"
+            )
     return [i for i in range(n_episodes) if i not in set(val)], val
 
 
-def _open(repo_id: str, root: Path, episodes: list[int], cfg: PreTrainedConfig) -> LeRobotDataset:
-    meta = LeRobotDatasetMetadata(repo_id, root=root)
-    deltas = resolve_delta_timestamps(cfg, meta)
-    return LeRobotDataset(repo_id, root=root, episodes=episodes, delta_timestamps=deltas, video_backend="pyav")
+def _open(
+    repo_id: str, root: Path, episodes: list[int], cfg: PreTrainedConfig
+) -> LeRobotDataset | ActionChunkDataset:
+    """The episodes as training samples: action chunks built in memory when only actions have deltas."""
+    if (
+        cfg.observation_delta_indices is None
+        and cfg.reward_delta_indices is None
+        and cfg.action_delta_indices
+    ):
+        frames = LeRobotDataset(repo_id, root=root, episodes=episodes, video_backend="pyav")
+        return ActionChunkDataset(frames, cfg.action_delta_indices)
+    deltas = resolve_delta_timestamps(cfg, LeRobotDatasetMetadata(repo_id, root=root))
+    return LeRobotDataset(
+        repo_id, root=root, episodes=episodes, delta_timestamps=deltas, video_backend="pyav"
+    )
 
 
 def _batches(loader: torch.utils.data.DataLoader) -> Iterator[dict[str, Any]]:
@@ -79,7 +98,9 @@ def _batches(loader: torch.utils.data.DataLoader) -> Iterator[dict[str, Any]]:
 
 
 @torch.no_grad()
-def _validate(policy: PreTrainedPolicy, preprocessor: Any, loader: Any, seed: int, max_batches: int | None) -> float:
+def _validate(
+    policy: PreTrainedPolicy, preprocessor: Any, loader: Any, seed: int, max_batches: int | None
+) -> float:
     """Mean loss over held-out frames with fixed noise and flow times, leaving the training RNG untouched."""
     policy.eval()
     total, count = 0.0, 0
@@ -113,10 +134,17 @@ def _read_curve(path: Path, up_to_step: int) -> list[dict[str, float | int | Non
         return []
     with path.open() as f:
         rows = list(csv.DictReader(f))
+
     def num(v: str) -> float | None:
         return None if v in ("", None) else float(v)
+
     return [
-        {"step": int(r["step"]), "train_loss": num(r["train_loss"]), "val_loss": num(r["val_loss"]), "lr": num(r["lr"])}
+        {
+            "step": int(r["step"]),
+            "train_loss": num(r["train_loss"]),
+            "val_loss": num(r["val_loss"]),
+            "lr": num(r["lr"]),
+        }
         for r in rows
         if int(r["step"]) <= up_to_step
     ]
@@ -205,13 +233,19 @@ def train(
     collate = lerobot_collate_fn if meta.has_language_columns else None
     # A generator of its own keeps the loader from drawing its base seed from the global RNG.
     loader = torch.utils.data.DataLoader(
-        train_ds, batch_size=batch_size, sampler=sampler, num_workers=num_workers, collate_fn=collate,
+        train_ds,
+        batch_size=batch_size,
+        sampler=sampler,
+        num_workers=num_workers,
+        collate_fn=collate,
         generator=torch.Generator().manual_seed(seed),
     )
     val_loader = None
     if val_eps:
         val_ds = _open(repo_id, root, val_eps, cfg)
-        val_loader = torch.utils.data.DataLoader(val_ds, batch_size=batch_size, shuffle=False, num_workers=num_workers, collate_fn=collate)
+        val_loader = torch.utils.data.DataLoader(
+            val_ds, batch_size=batch_size, shuffle=False, num_workers=num_workers, collate_fn=collate
+        )
 
     def checkpoint(at: int) -> None:
         ckpt = out / CHECKPOINTS_DIR / f"{at:06d}"
@@ -222,10 +256,11 @@ def train(
 
     policy.train()
     window: list[float] = []
-    train_time, samples = 0.0, 0
+    train_time, wall_time, samples = 0.0, 0.0, 0
     bar = tqdm(total=steps, initial=step, desc=f"train {cfg.type}", disable=not progress, dynamic_ncols=True)
     batches = _batches(loader)
     while step < steps:
+        t_data = time.perf_counter()
         batch = next(batches)
         t0 = time.perf_counter()
         loss, _ = policy.forward(pre(batch))
@@ -237,14 +272,24 @@ def train(
         if scheduler is not None:
             scheduler.step()
         train_time += time.perf_counter() - t0
+        wall_time += time.perf_counter() - t_data
         samples += len(batch["index"])
         step += 1
-        window.append(float(loss))
+        window.append(loss.item())
         bar.update(1)
         bar.set_postfix(loss=f"{window[-1]:.4f}")
         if step % log_every == 0 or step == steps:
-            val = _validate(policy, pre, val_loader, seed, val_max_batches) if val_loader is not None else None
-            rows.append({"step": step, "train_loss": sum(window) / len(window), "val_loss": val, "lr": optimizer.param_groups[0]["lr"]})
+            val = (
+                _validate(policy, pre, val_loader, seed, val_max_batches) if val_loader is not None else None
+            )
+            rows.append(
+                {
+                    "step": step,
+                    "train_loss": sum(window) / len(window),
+                    "val_loss": val,
+                    "lr": optimizer.param_groups[0]["lr"],
+                }
+            )
             window = []
         if checkpoint_every and step % checkpoint_every == 0 and step < steps:
             checkpoint(step)
@@ -255,7 +300,18 @@ def train(
     _save(policy, pre, post, final_dir)
     val_loss = _validate(policy, pre, val_loader, seed, None) if val_loader is not None else None
     train_loss = rows[-1]["train_loss"] if rows else math.nan
-    result = TrainResult(out, final_dir, step, float(train_loss), val_loss, samples / train_time if train_time else 0.0, train_eps, val_eps, init)
+    result = TrainResult(
+        out,
+        final_dir,
+        step,
+        float(train_loss),
+        val_loss,
+        samples / wall_time if wall_time else 0.0,
+        samples / train_time if train_time else 0.0,
+        train_eps,
+        val_eps,
+        init,
+    )
     summary = {
         "policy_type": cfg.type,
         "steps": step,
@@ -264,6 +320,8 @@ def train(
         "train_loss": result.train_loss,
         "val_loss": val_loss,
         "samples_per_s": result.samples_per_s,
+        "compute_samples_per_s": result.compute_samples_per_s,
+        "torch_threads": torch.get_num_threads(),
         "n_parameters": sum(p.numel() for p in policy.parameters()),
         "train_episodes": train_eps,
         "val_episodes": val_eps,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from multiprocessing import get_context
@@ -40,8 +41,14 @@ def _interp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
     return a + (b - a) * s
 
 
-def grasp_trial(sim: SimConfig, catalog: Catalog, name: str, cfg: GraspCheckConfig, seed: int) -> GraspResult:
-    """Approach, close, lift `cfg.lift_m`, hold `cfg.hold_s`; measure what stayed in the hand."""
+def grasp_trial(
+    sim: SimConfig, catalog: Catalog, name: str, cfg: GraspCheckConfig, seed: int,
+    on_tick: Callable[[DexEnv], None] | None = None,
+) -> GraspResult:
+    """Approach, close, lift `cfg.lift_m`, hold `cfg.hold_s`; measure what stayed in the hand.
+
+    `on_tick(env)` is called after every control tick (for rendering or logging a trial).
+    """
     sim = replace(sim, render=False, tactile=True)
     env = DexEnv(sim, catalog, EnvOptions(mode="handheld", scene="single", max_time_s=60.0))
     row = catalog.row(name)
@@ -57,6 +64,8 @@ def grasp_trial(sim: SimConfig, catalog: Catalog, name: str, cfg: GraspCheckConf
         nonlocal peak
         o, *_ , info = env.step({"base": base, "hand": closing_synergy(env.hand, alpha)})
         peak = max(peak, float(np.linalg.norm(o["tactile_force"], axis=1).max()))
+        if on_tick is not None:
+            on_tick(env)
         o["_info"] = info
         return o
 

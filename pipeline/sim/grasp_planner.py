@@ -9,7 +9,8 @@ from pipeline.sim.hands.spec import HandSpec
 from pipeline.sim.physics import matrix_from_quat, quat_from_matrix
 
 PALM_GAP_M = 0.005  # palm surface above the object's top
-THUMB_CLEARANCE_M = 0.06  # lowest palm height that keeps the open thumb off the table
+THUMB_CLEARANCE_M = 0.05  # lowest palm height that keeps the open thumb off the table
+THUMB_LAG = 0.3  # the thumb closes this fraction of the synergy behind the fingers
 FINGER_CLEARANCE_M = -0.004  # far face of the object vs the finger roots (< 0: slightly under them)
 
 
@@ -33,9 +34,9 @@ def top_down_pregrasp(hand: HandSpec, object_pose: np.ndarray, size_xyz: tuple[f
     axis = R_obj[:, 0] if sx <= sy else R_obj[:, 1]
     if abs(axis[2]) > 0.9:  # tipped over: use whichever body axis is most horizontal
         axis = min((R_obj[:, i] for i in range(3)), key=lambda a: abs(a[2]))
-    # extents in the world: bounding box of the rotated box
+    axis = np.array([axis[0], axis[1], 0.0]) / np.linalg.norm(axis[:2])
+    width = float(np.abs(axis @ R_obj) @ np.array(size_xyz))  # bounding-box extent along the grasp axis
     half_world = np.abs(R_obj) @ (0.5 * np.array(size_xyz))
-    width = 2 * float(abs(axis[:2] / np.linalg.norm(axis[:2])) @ half_world[:2])
     R = palm_down_rotation(axis)
     finger_root_z = min(f.base_pos[2] for f in hand.fingers if f.name != "thumb")
     finger_r = max(f.segments[0].radius for f in hand.fingers)
@@ -48,7 +49,17 @@ def top_down_pregrasp(hand: HandSpec, object_pose: np.ndarray, size_xyz: tuple[f
     return np.concatenate([pos, quat_from_matrix(R)])
 
 
-def closing_synergy(hand: HandSpec, alpha: float) -> np.ndarray:
-    """(n_act,) joint targets along the open -> closed power-grasp synergy, alpha in [0, 1]."""
+def closing_synergy(hand: HandSpec, alpha: float, thumb_lag: float = THUMB_LAG) -> np.ndarray:
+    """(n_act,) joint targets along the open -> closed power-grasp synergy, alpha in [0, 1].
+
+    The fingers lead and the thumb follows `thumb_lag` of the way behind, so the fingers wrap the
+    object's far side before the thumb pushes it into them.
+    """
     a = float(np.clip(alpha, 0.0, 1.0))
-    return np.array([(1 - a) * hand.open_pose[x.name] + a * hand.closed_pose[x.name] for x in hand.actuators])
+    fingers = min(1.0, a / (1.0 - thumb_lag)) if thumb_lag < 1 else a
+    thumb = max(0.0, (a - thumb_lag) / (1.0 - thumb_lag)) if thumb_lag < 1 else a
+    out = []
+    for x in hand.actuators:
+        b = thumb if x.joint.startswith("thumb") else fingers
+        out.append((1 - b) * hand.open_pose[x.name] + b * hand.closed_pose[x.name])
+    return np.array(out)

@@ -108,6 +108,8 @@ def add_hand(
     for act in hand.actuators:
         a = spec.add_actuator(name=PREFIX + act.name, target=PREFIX + act.joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         a.set_to_position(kp=act.kp, kv=0.0)
+        a.forcerange = [-act.max_torque, act.max_torque]
+        a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         joint = joint_range(hand, act.joint)
         a.ctrlrange = list(joint)
         a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE

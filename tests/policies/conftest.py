@@ -8,17 +8,16 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("HF_DATASETS_OFFLINE", "1")
 
 from collections.abc import Callable  # noqa: E402
-from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
 import pytest  # noqa: E402
 import torch  # noqa: E402
 from lerobot.datasets.lerobot_dataset import LeRobotDataset  # noqa: E402
 
-from pipeline.policies.dexvla import DexVLAConfig  # noqa: E402
-from pipeline.policies.dexvla import synthetic  # noqa: E402
+from pipeline.policies.dexvla import DexVLAConfig, synthetic  # noqa: E402
 
-torch.set_num_threads(2)
+# One thread: on a shared 2-core machine, two OpenMP threads contend and run tens of times slower.
+torch.set_num_threads(1)
 
 TINY: dict[str, Any] = dict(
     device="cpu",
@@ -53,20 +52,27 @@ def tiny() -> Callable[..., DexVLAConfig]:
 
 @pytest.fixture(scope="session")
 def armhand_dataset(tmp_path_factory: pytest.TempPathFactory) -> LeRobotDataset:
-    """Arm-hand: state/action 18 (arm.* then hand.*), wrist + scene_left cameras, tactile; 6 episodes x 24 frames."""
+    """Arm-hand: state/action 18 (arm.* then hand.*), wrist + scene_left cameras, tactile force, latent and
+    raw taxels (which the policy must not read); 6 episodes x 24 frames."""
     root = tmp_path_factory.mktemp("ds") / "armhand"
-    return synthetic.build(root, repo_id="synthetic/armhand", cameras=("wrist", "scene_left"), arm=True, seed=1)
+    return synthetic.build(
+        root, repo_id="synthetic/armhand", cameras=("wrist", "scene_left"), arm=True, seed=1
+    )
 
 
 @pytest.fixture(scope="session")
 def hand_dataset(tmp_path_factory: pytest.TempPathFactory) -> LeRobotDataset:
-    """Hand only: state/action 12 (hand.*), wrist camera, tactile; 6 episodes x 24 frames."""
+    """Hand only: state/action 12 (hand.*), wrist camera, tactile force and latent; 6 episodes x 24 frames."""
     root = tmp_path_factory.mktemp("ds") / "hand"
-    return synthetic.build(root, repo_id="synthetic/hand", cameras=("wrist",), arm=False, seed=2)
+    return synthetic.build(
+        root, repo_id="synthetic/hand", cameras=("wrist",), arm=False, tactile_raw=False, seed=2
+    )
 
 
 @pytest.fixture(scope="session")
 def bare_dataset(tmp_path_factory: pytest.TempPathFactory) -> LeRobotDataset:
     """Arm-hand without tactile features, one camera: for missing-feature errors."""
     root = tmp_path_factory.mktemp("ds") / "bare"
-    return synthetic.build(root, repo_id="synthetic/bare", n_episodes=2, cameras=("wrist",), tactile=False, seed=3)
+    return synthetic.build(
+        root, repo_id="synthetic/bare", n_episodes=2, cameras=("wrist",), tactile=False, seed=3
+    )

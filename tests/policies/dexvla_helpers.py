@@ -38,7 +38,9 @@ def random_batch(config: DexVLAConfig, batch_size: int, seed: int = 0) -> dict[s
             batch[key] = torch.randn(batch_size, *ft.shape, generator=g)
     if config.use_language:
         length = config.tokenizer_max_length
-        batch["observation.language.tokens"] = torch.randint(3, config.language_vocab_size, (batch_size, length), generator=g)
+        batch["observation.language.tokens"] = torch.randint(
+            3, config.language_vocab_size, (batch_size, length), generator=g
+        )
         mask = torch.ones(batch_size, length, dtype=torch.bool)
         mask[:, length // 2 :] = False
         batch["observation.language.attention_mask"] = mask

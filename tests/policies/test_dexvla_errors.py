@@ -38,7 +38,14 @@ def test_enhancement_with_unprefixed_action_names_names_them(tiny) -> None:
     inputs, outputs, names = policy_features(tactile=False)
     names[0] = "shoulder_pan"
     with pytest.raises(ConfigError, match="shoulder_pan"):
-        DexVLAPolicy(tiny(input_features=inputs, output_features=outputs, action_feature_names=names, feature_enhancement=True))
+        DexVLAPolicy(
+            tiny(
+                input_features=inputs,
+                output_features=outputs,
+                action_feature_names=names,
+                feature_enhancement=True,
+            )
+        )
 
 
 def test_enhancement_without_action_names_says_where_they_come_from(tiny) -> None:
@@ -86,4 +93,12 @@ def test_bad_config_values_are_rejected_when_built(field, value, match) -> None:
 def test_no_inputs_at_all_is_an_error(tiny) -> None:
     inputs, outputs, _ = policy_features(tactile=False)
     with pytest.raises(ConfigError, match="selects no inputs"):
-        DexVLAPolicy(tiny(input_features=inputs, output_features=outputs, cameras=[], use_state=False, use_language=False))
+        DexVLAPolicy(
+            tiny(
+                input_features=inputs,
+                output_features=outputs,
+                cameras=[],
+                use_state=False,
+                use_language=False,
+            )
+        )

@@ -21,7 +21,9 @@ def test_known_words_are_single_tokens_and_unknown_words_spell_out_as_bytes() ->
 
 def test_batches_are_padded_masked_and_truncated_keeping_the_end_marker() -> None:
     tok = InstructionTokenizer.shipped()
-    tokens, mask = tok(["pick up the cup", "place the yellow banana in the bin next to the red mug please"], max_length=8)
+    tokens, mask = tok(
+        ["pick up the cup", "place the yellow banana in the bin next to the red mug please"], max_length=8
+    )
     assert tokens.shape == (2, 8) and tokens.dtype == torch.long and mask.dtype == torch.bool
     assert mask[0].tolist() == [True] * 6 + [False] * 2 and (tokens[0, 6:] == PAD_ID).all()
     assert mask[1].all() and tokens[1, -1] == EOS_ID
@@ -37,4 +39,9 @@ def test_vocabulary_travels_with_the_saved_processor(tmp_path) -> None:
     assert isinstance(restored, InstructionTokenizerProcessorStep)
     assert restored.tokenizer.words == ("grasp", "widget")  # not the shipped vocabulary
     out = loaded({"observation.state": torch.zeros(1, 3), "task": ["grasp widget"]})
-    assert out["observation.language.tokens"][0, :4].tolist() == [BOS_ID, WORD_OFFSET, WORD_OFFSET + 1, EOS_ID]
+    assert out["observation.language.tokens"][0, :4].tolist() == [
+        BOS_ID,
+        WORD_OFFSET,
+        WORD_OFFSET + 1,
+        EOS_ID,
+    ]

@@ -24,8 +24,12 @@ COMBOS = [
 
 
 @pytest.mark.parametrize("cameras,language,state,tactile,routing,enhance,action_dim", COMBOS)
-def test_outputs_have_documented_shapes_and_dtypes(tiny, cameras, language, state, tactile, routing, enhance, action_dim) -> None:
-    inputs, outputs, names = policy_features(cameras=("wrist", "scene_left", "scene_right"), action_dim=action_dim)
+def test_outputs_have_documented_shapes_and_dtypes(
+    tiny, cameras, language, state, tactile, routing, enhance, action_dim
+) -> None:
+    inputs, outputs, names = policy_features(
+        cameras=("wrist", "scene_left", "scene_right"), action_dim=action_dim
+    )
     config = tiny(
         input_features=inputs,
         output_features=outputs,
@@ -52,7 +56,9 @@ def test_outputs_have_documented_shapes_and_dtypes(tiny, cameras, language, stat
     per_sample, _ = policy.forward(batch, reduction="none")
     assert per_sample.shape == (3,)
     loss.backward()
-    assert all(p.grad is not None for p in policy.parameters() if p.requires_grad), "every parameter gets a gradient"
+    assert all(
+        p.grad is not None for p in policy.parameters() if p.requires_grad
+    ), "every parameter gets a gradient"
 
     chunk = policy.predict_action_chunk(batch)
     assert chunk.shape == (3, config.chunk_size, action_dim) and chunk.dtype == torch.float32

@@ -68,8 +68,9 @@ def test_scripted_grasp_lifts_and_holds_a_can(catalog, sim):
     cans = [n for n in catalog.names() if catalog.row(n).family == "cylinder"]
     results = [grasp_trial(sim, catalog, n, GraspCheckConfig(), seed=0) for n in cans[:6]]
     held = [r for r in results if r.held]
-    assert held, results
-    assert all(r.lift_m > 0.08 and r.slip_mm < 10 for r in held)
+    assert len(held) >= 5, results
+    assert all(r.lift_m > 0.08 for r in held)
+    assert np.median([r.slip_mm for r in held]) < 5.0
 
 
 def test_clear_errors(catalog, sim):

@@ -9,10 +9,15 @@ from .configuration_dexvla import DexVLAConfig
 from .features import ArmHandSplit, MissingFeatureError
 from .language import InstructionTokenizer
 from .modeling_dexvla import DexVLAModel, DexVLAPolicy
-from .processor_dexvla import InstructionTokenizerProcessorStep, make_dexvla_pre_post_processors
+from .processor_dexvla import (
+    BatchFeaturesProcessorStep,
+    InstructionTokenizerProcessorStep,
+    make_dexvla_pre_post_processors,
+)
 
 __all__ = [
     "ArmHandSplit",
+    "BatchFeaturesProcessorStep",
     "DexVLAConfig",
     "DexVLAModel",
     "DexVLAPolicy",

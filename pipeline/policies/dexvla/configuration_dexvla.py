@@ -10,7 +10,14 @@ from lerobot.utils.constants import ACTION
 
 from pipeline.errors import ConfigError
 
-from .features import TACTILE_INPUTS, TACTILE_ROUTINGS, ArmHandSplit, InputSelection, MissingFeatureError, select_inputs
+from .features import (
+    TACTILE_INPUTS,
+    TACTILE_ROUTINGS,
+    ArmHandSplit,
+    InputSelection,
+    MissingFeatureError,
+    select_inputs,
+)
 from .language import InstructionTokenizer
 
 
@@ -126,14 +133,19 @@ class DexVLAConfig(PreTrainedConfig):
         if self.n_obs_steps != 1:
             raise ConfigError(f"DexVLA reads one observation step; got n_obs_steps={self.n_obs_steps}")
         if not 1 <= self.n_action_steps <= self.chunk_size:
-            raise ConfigError(f"n_action_steps={self.n_action_steps} must be in [1, chunk_size={self.chunk_size}]")
+            raise ConfigError(
+                f"n_action_steps={self.n_action_steps} must be in [1, chunk_size={self.chunk_size}]"
+            )
         if self.num_inference_steps < 1:
             raise ConfigError(f"num_inference_steps={self.num_inference_steps} must be >= 1")
         if self.tactile not in TACTILE_INPUTS:
             raise ConfigError(f"tactile={self.tactile!r}; choose one of {TACTILE_INPUTS}")
         if self.tactile_routing not in TACTILE_ROUTINGS:
             raise ConfigError(f"tactile_routing={self.tactile_routing!r}; choose one of {TACTILE_ROUTINGS}")
-        for name, dim, heads in (("dim_model", self.dim_model, self.n_heads), ("dim_expert", self.dim_expert, self.n_heads)):
+        for name, dim, heads in (
+            ("dim_model", self.dim_model, self.n_heads),
+            ("dim_expert", self.dim_expert, self.n_heads),
+        ):
             if dim % heads or dim % 2:
                 raise ConfigError(f"{name}={dim} must be even and divisible by n_heads={heads}")
         if len(self.vision_token_grid) != 2 or not self.vision_channels:
@@ -185,7 +197,9 @@ class DexVLAConfig(PreTrainedConfig):
                 "or pipeline.policies.train, which fill them from the dataset"
             )
         if ACTION not in (self.output_features or {}):
-            raise MissingFeatureError(f"DexVLA needs an {ACTION!r} output feature; got {list(self.output_features or {})}")
+            raise MissingFeatureError(
+                f"DexVLA needs an {ACTION!r} output feature; got {list(self.output_features or {})}"
+            )
         selection = self.inputs
         self.input_features = {k: self.input_features[k] for k in selection.keys}
         if self.feature_enhancement:
@@ -194,7 +208,9 @@ class DexVLAConfig(PreTrainedConfig):
     # Derived views.
     @property
     def inputs(self) -> InputSelection:
-        return select_inputs(self.input_features or {}, self.cameras, self.use_state, self.tactile, self.use_language)
+        return select_inputs(
+            self.input_features or {}, self.cameras, self.use_state, self.tactile, self.use_language
+        )
 
     @property
     def action_dim(self) -> int:

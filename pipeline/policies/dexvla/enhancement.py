@@ -55,9 +55,13 @@ class ArmHandFeatureEnhancement(nn.Module):
         b = z_share.shape[0]
         arm_actions = self.arm_head(weighted_mean(z_arm, key_bias)).view(b, self.chunk_size, -1)
         hand_actions = self.hand_head(weighted_mean(z_hand, key_bias)).view(b, self.chunk_size, -1)
-        return EnhancedFeatures(z_arm, z_hand, torch.cat([z_share, z_arm, z_hand], dim=-1), arm_actions, hand_actions)
+        return EnhancedFeatures(
+            z_arm, z_hand, torch.cat([z_share, z_arm, z_hand], dim=-1), arm_actions, hand_actions
+        )
 
-    def auxiliary_losses(self, features: EnhancedFeatures, actions: Tensor, valid: Tensor) -> tuple[Tensor, Tensor]:
+    def auxiliary_losses(
+        self, features: EnhancedFeatures, actions: Tensor, valid: Tensor
+    ) -> tuple[Tensor, Tensor]:
         """actions: (B, H, A) normalised targets; valid: (B, H) bool -> per-sample (L_arm, L_hand), each (B,)."""
         arm_err = (features.arm_actions - actions.index_select(-1, self.arm_index)).pow(2).mean(-1)
         hand_err = (features.hand_actions - actions.index_select(-1, self.hand_index)).pow(2).mean(-1)

@@ -100,7 +100,9 @@ def select_inputs(
     force_key = need(OBS_TACTILE_FORCE, f"tactile={tactile!r}", 2) if tactile != "none" else None
     latent_key = need(OBS_TACTILE_LATENT, f"tactile={tactile!r}", 2) if tactile == "force_spatial" else None
     if force_key and input_features[force_key].shape[-1] != 3:
-        raise MissingFeatureError(f"{force_key!r} has shape {tuple(input_features[force_key].shape)}; expected (5, 3)")
+        raise MissingFeatureError(
+            f"{force_key!r} has shape {tuple(input_features[force_key].shape)}; expected (5, 3)"
+        )
     if force_key and latent_key and input_features[force_key].shape[0] != input_features[latent_key].shape[0]:
         raise MissingFeatureError(
             f"{force_key!r} {tuple(input_features[force_key].shape)} and {latent_key!r} "

@@ -67,7 +67,9 @@ def init_from_base(policy: nn.Module, base: str | Path, policy_type: str | None 
     base_dir = resolve_pretrained_dir(base)
     base_type = json.loads((base_dir / CONFIG_NAME).read_text()).get("type")
     if policy_type is not None and base_type != policy_type:
-        raise ConfigError(f"base checkpoint {base_dir} is a {base_type!r} policy; cannot initialise a {policy_type!r}")
+        raise ConfigError(
+            f"base checkpoint {base_dir} is a {base_type!r} policy; cannot initialise a {policy_type!r}"
+        )
     base_state = load_file(str(base_dir / SAFETENSORS_SINGLE_FILE))
     own = policy.state_dict()
     report = InitReport(base=str(base_dir))
@@ -77,9 +79,17 @@ def init_from_base(policy: nn.Module, base: str | Path, policy_type: str | None 
             report.new[name] = "absent in base"
         elif tuple(source.shape) != tuple(tensor.shape):
             report.new[name] = f"shape {tuple(source.shape)} in base, {tuple(tensor.shape)} here"
-        else:
-            own[name] = source.to(dtype=tensor.dtype)
-            report.loaded.append(name)
+    # A layer is loaded whole or not at all: a fresh weight keeps its fresh bias.
+    changed_modules = {n.rsplit(".", 1)[0] for n in report.new}
+    for name, tensor in own.items():
+        if name in report.new:
+            continue
+        module = name.rsplit(".", 1)[0]
+        if module in changed_modules:
+            report.new[name] = f"its layer {module} changed shape"
+            continue
+        own[name] = base_state[name].to(dtype=tensor.dtype)
+        report.loaded.append(name)
     report.unused = sorted(set(base_state) - set(own))
     policy.load_state_dict(own)
     logger.info(report.summary())

@@ -42,7 +42,9 @@ class ActionExpert(nn.Module):
         super().__init__()
         if dim % 2:
             raise ValueError(f"dim_expert={dim} must be even for the sinusoidal time embedding")
-        self.register_buffer("time_frequencies", sinusoidal_frequencies(dim, min_period, max_period), persistent=False)
+        self.register_buffer(
+            "time_frequencies", sinusoidal_frequencies(dim, min_period, max_period), persistent=False
+        )
         # pi0 embeds a token as MLP([W a_t, sinusoid(t)]). Its first layer acting on a concatenation is a sum
         # of two linear maps, and W folds into the action half, so the same function is computed here with
         # the time half run once per step instead of once per action token.
@@ -53,15 +55,17 @@ class ActionExpert(nn.Module):
         self.transformer = Transformer(n_layers, dim, n_heads, dim_feedforward, dropout, memory_dim=dim)
         self.action_out_proj = nn.Linear(dim, action_dim)
 
-    def memory_kv(self, memory: Tensor) -> list[KeyValue]:
-        """memory: (B, N, dim) conditioning tokens -> per-layer keys/values for `forward`."""
-        return self.transformer.memory_kv(memory)
+    def memory_kv(self, memory: Tensor, memory_bias: Tensor) -> list[KeyValue]:
+        """memory: (B, N, dim) conditioning tokens; memory_bias: (B, N) log-weights -> per-layer keys/values."""
+        return self.transformer.memory_kv(memory, memory_bias)
 
     def forward(self, x_t: Tensor, time: Tensor, memory_kv: list[KeyValue], memory_bias: Tensor) -> Tensor:
         """x_t: (B, H, A) noisy actions; time: (B,); memory_kv from `memory_kv`; memory_bias: (B, N) -> v_t (B, H, A)."""
         t_emb = sinusoidal_embedding(time, self.time_frequencies)
         hidden = self.action_in_proj(x_t) + self.time_mlp_in(t_emb)[:, None]
-        tokens = self.action_time_mlp_out(nn.functional.silu(hidden)) + self.position_embedding[:, : x_t.shape[1]]
+        tokens = (
+            self.action_time_mlp_out(nn.functional.silu(hidden)) + self.position_embedding[:, : x_t.shape[1]]
+        )
         return self.action_out_proj(self.transformer(tokens, memory_kv=memory_kv, memory_bias=memory_bias))
 
 
@@ -76,21 +80,33 @@ class FlowMatching:
 
     def sample_time(self, batch_size: int, device: torch.device) -> Tensor:
         return sample_time_beta(
-            batch_size, device, alpha=self.beta_alpha, beta=self.beta_beta, scale=self.scale, offset=self.offset
+            batch_size,
+            device,
+            alpha=self.beta_alpha,
+            beta=self.beta_beta,
+            scale=self.scale,
+            offset=self.offset,
         )
 
     @staticmethod
     def loss(
-        expert: ActionExpert, actions: Tensor, memory: Tensor, memory_bias: Tensor, noise: Tensor, time: Tensor
+        expert: ActionExpert,
+        actions: Tensor,
+        memory: Tensor,
+        memory_bias: Tensor,
+        noise: Tensor,
+        time: Tensor,
     ) -> Tensor:
         """Per-element squared error between predicted and target velocity: (B, H, A)."""
         t = time[:, None, None]
         x_t = t * noise + (1 - t) * actions
-        v_t = expert(x_t, time, expert.memory_kv(memory), memory_bias)
+        v_t = expert(x_t, time, expert.memory_kv(memory, memory_bias), memory_bias)
         return (v_t - (noise - actions)).pow(2)
 
     @staticmethod
-    def sample(expert: ActionExpert, memory: Tensor, memory_bias: Tensor, noise: Tensor, num_steps: int) -> Tensor:
+    def sample(
+        expert: ActionExpert, memory: Tensor, memory_bias: Tensor, noise: Tensor, num_steps: int
+    ) -> Tensor:
         """noise: (B, H, A) ~ N(0, I) -> actions (B, H, A) after `num_steps` Euler steps."""
-        memory_kv = expert.memory_kv(memory)  # the observation is fixed over the K steps
+        memory_kv = expert.memory_kv(memory, memory_bias)  # the observation is fixed over the K steps
         return euler_integrate(lambda x_t, t: expert(x_t, t, memory_kv, memory_bias), noise, num_steps)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import re
 from collections.abc import Sequence
 from pathlib import Path
@@ -49,11 +48,6 @@ class InstructionTokenizer:
     @property
     def vocab_text(self) -> str:
         return "\n".join(self.words) + "\n"
-
-    @property
-    def fingerprint(self) -> str:
-        """sha256 of the vocabulary, so a checkpoint can tell whether it was trained with this vocabulary."""
-        return hashlib.sha256(self.vocab_text.encode("utf-8")).hexdigest()[:16]
 
     def encode(self, text: str) -> list[int]:
         """Token ids of one instruction, with BOS and EOS, untruncated."""

@@ -44,10 +44,15 @@ class DexVLAModel(nn.Module):
         d = config.dim_model
         self.augmentation = ImageAugmentation(config.image_shift_px, config.image_color_jitter)
         self.camera_encoders = nn.ModuleDict(
-            {camera_name(k): CameraEncoder(config.vision_channels, config.vision_token_grid, d) for k in inputs.image_keys}
+            {
+                camera_name(k): CameraEncoder(config.vision_channels, config.vision_token_grid, d)
+                for k in inputs.image_keys
+            }
         )
         self.language_encoder = (
-            InstructionEncoder(config.language_vocab_size, config.tokenizer_max_length, d) if inputs.use_language else None
+            InstructionEncoder(config.language_vocab_size, config.tokenizer_max_length, d)
+            if inputs.use_language
+            else None
         )
         state_dim = int(config.input_features[inputs.state_key].shape[0]) if inputs.state_key else 0
         self.state_proj = nn.Linear(state_dim, d) if inputs.state_key else None
@@ -55,14 +60,26 @@ class DexVLAModel(nn.Module):
         self.tactile_routing: TactileRouting | None = None
         if inputs.tactile_force_key:
             n_tips = int(config.input_features[inputs.tactile_force_key].shape[0])
-            latent_dim = int(config.input_features[inputs.tactile_latent_key].shape[1]) if inputs.tactile_latent_key else None
+            latent_dim = (
+                int(config.input_features[inputs.tactile_latent_key].shape[1])
+                if inputs.tactile_latent_key
+                else None
+            )
             self.tactile_encoder = TactileEncoder(n_tips, latent_dim, d)
             self.tactile_routing = TactileRouting(
-                config.tactile_routing, state_dim, n_tips, config.tactile_gate_hidden_dim, config.tactile_gate_init_logit
+                config.tactile_routing,
+                state_dim,
+                n_tips,
+                config.tactile_gate_hidden_dim,
+                config.tactile_gate_init_logit,
             )
-        self.trunk = Transformer(config.n_trunk_layers, d, config.n_heads, config.dim_feedforward, config.dropout)
+        self.trunk = Transformer(
+            config.n_trunk_layers, d, config.n_heads, config.dim_feedforward, config.dropout
+        )
         self.feature_enhancement = (
-            ArmHandFeatureEnhancement(d, config.enhancement_hidden_dim, config.chunk_size, config.arm_hand_split)
+            ArmHandFeatureEnhancement(
+                d, config.enhancement_hidden_dim, config.chunk_size, config.arm_hand_split
+            )
             if config.feature_enhancement
             else None
         )
@@ -112,7 +129,10 @@ class DexVLAModel(nn.Module):
             images = self.augmentation(batch[key].to(torch.float32))
             add(self.camera_encoders[camera_name(key)](images))
         if self.language_encoder is not None:
-            add(self.language_encoder(batch[OBS_LANGUAGE_TOKENS]), padding_bias(batch[OBS_LANGUAGE_ATTENTION_MASK].bool()))
+            add(
+                self.language_encoder(batch[OBS_LANGUAGE_TOKENS]),
+                padding_bias(batch[OBS_LANGUAGE_ATTENTION_MASK].bool()),
+            )
         state = batch[self.inputs.state_key] if self.inputs.state_key else None
         if self.state_proj is not None and state is not None:
             add(self.state_proj(state)[:, None])
@@ -128,7 +148,9 @@ class DexVLAModel(nn.Module):
         """Observation -> z_share (trunk) -> z_fused (enhancement, if on) -> expert memory."""
         prefix, key_bias, gate = self.embed_prefix(batch)
         z_share = self.trunk(prefix, key_bias=key_bias)
-        enhanced = self.feature_enhancement(z_share, key_bias) if self.feature_enhancement is not None else None
+        enhanced = (
+            self.feature_enhancement(z_share, key_bias) if self.feature_enhancement is not None else None
+        )
         z_fused = enhanced.z_fused if enhanced is not None else z_share
         return Conditioning(self.condition_proj(z_fused), key_bias, z_share, gate, enhanced)
 
@@ -140,12 +162,19 @@ class DexVLAModel(nn.Module):
         actions = batch[ACTION]
         b, h, _ = actions.shape
         if h != self.config.chunk_size:
-            raise ValueError(f"action chunk of {h} steps; this policy predicts chunk_size={self.config.chunk_size}")
-        valid = ~batch["action_is_pad"].bool() if "action_is_pad" in batch else actions.new_ones(b, h, dtype=torch.bool)
+            raise ValueError(
+                f"action chunk of {h} steps; this policy predicts chunk_size={self.config.chunk_size}"
+            )
+        valid = (
+            ~batch["action_is_pad"].bool()
+            if "action_is_pad" in batch
+            else actions.new_ones(b, h, dtype=torch.bool)
+        )
         cond = self.encode(batch)
         noise = torch.randn_like(actions) if noise is None else noise
         time = self.flow.sample_time(b, actions.device) if time is None else time
-        main = masked_mean(FlowMatching.loss(self.action_expert, actions, cond.memory, cond.memory_bias, noise, time).mean(-1), valid)
+        velocity_error = FlowMatching.loss(self.action_expert, actions, cond.memory, cond.memory_bias, noise, time)
+        main = masked_mean(velocity_error.mean(-1), valid)  # mean over action dims, then valid steps
         parts = {"loss_main": main}
         total = main
         if self.feature_enhancement is not None and cond.enhanced is not None:
@@ -157,7 +186,9 @@ class DexVLAModel(nn.Module):
         return total, parts
 
     @torch.inference_mode()
-    def sample_actions(self, batch: dict[str, Tensor], noise: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
+    def sample_actions(
+        self, batch: dict[str, Tensor], noise: Tensor | None = None
+    ) -> tuple[Tensor, Tensor | None]:
         """Normalised action chunk (B, H, A) integrated from `noise` (B, H, A), and the tactile gate (B,)."""
         cond = self.encode(batch)
         b = cond.memory.shape[0]
@@ -166,7 +197,9 @@ class DexVLAModel(nn.Module):
             noise = torch.randn(shape, device=cond.memory.device)
         elif tuple(noise.shape) != shape:
             raise ValueError(f"noise has shape {tuple(noise.shape)}; expected {shape}")
-        actions = FlowMatching.sample(self.action_expert, cond.memory, cond.memory_bias, noise, self.config.num_inference_steps)
+        actions = FlowMatching.sample(
+            self.action_expert, cond.memory, cond.memory_bias, noise, self.config.num_inference_steps
+        )
         return actions, cond.tactile_gate
 
 
@@ -201,8 +234,9 @@ class DexVLAPolicy(PreTrainedPolicy):
         """(B, H, A) normalised actions; pass `noise=` (B, H, A) for a reproducible sample."""
         self.eval()
         actions, gate = self.model.sample_actions(batch, kwargs.get("noise"))
-        self.last_tactile_gate = gate
-        return actions
+        # Cloned outside inference mode, so callers may modify them in place.
+        self.last_tactile_gate = None if gate is None else gate.clone()
+        return actions.clone()
 
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], **kwargs: Any) -> Tensor:

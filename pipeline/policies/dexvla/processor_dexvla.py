@@ -73,6 +73,34 @@ class InstructionTokenizerProcessorStep(ObservationProcessorStep):
         return features
 
 
+@dataclass
+@ProcessorStepRegistry.register(name="dexvla_batch_features")
+class BatchFeaturesProcessorStep(ObservationProcessorStep):
+    """Add the batch dimension to unbatched multi-dimensional features, e.g. tactile force (5, 3) -> (1, 5, 3).
+
+    LeRobot's AddBatchDimension step only knows state vectors and images; a single rollout frame's
+    tactile arrays would otherwise be read as a batch of 5 fingertips.
+    """
+
+    feature_ranks: dict[str, int] = field(default_factory=dict)  # key -> rank of one unbatched sample
+
+    def observation(self, observation: dict[str, Any]) -> dict[str, Any]:
+        new = dict(observation)
+        for key, rank in self.feature_ranks.items():
+            value = new.get(key)
+            if isinstance(value, torch.Tensor) and value.dim() == rank:
+                new[key] = value.unsqueeze(0)
+        return new
+
+    def get_config(self) -> dict[str, Any]:
+        return {"feature_ranks": dict(self.feature_ranks)}
+
+    def transform_features(
+        self, features: dict[PipelineFeatureType, dict[str, PolicyFeature]]
+    ) -> dict[PipelineFeatureType, dict[str, PolicyFeature]]:
+        return features
+
+
 def make_dexvla_pre_post_processors(
     config: DexVLAConfig,
     dataset_stats: dict[str, dict[str, torch.Tensor]] | None = None,
@@ -80,12 +108,23 @@ def make_dexvla_pre_post_processors(
     PolicyProcessorPipeline[dict[str, Any], dict[str, Any]],
     PolicyProcessorPipeline[PolicyAction, PolicyAction],
 ]:
-    """Pre: rename -> add batch dim -> tokenise instruction -> device -> normalise.
+    """Pre: rename -> add batch dim (state, images, then tactile) -> tokenise instruction -> device -> normalise.
     Post: unnormalise actions -> cpu. The normaliser's stats are saved with the checkpoint.
     """
     steps = make_default_policy_processor_steps(config, dataset_stats, normalizer_device=config.device)
-    input_steps: list[ProcessorStep] = [steps.rename_observations, steps.add_batch_dim]
+    ranks = {
+        k: len(ft.shape)
+        for k, ft in config.input_features.items()
+        if ft.type is FeatureType.STATE and len(ft.shape) > 1
+    }
+    input_steps: list[ProcessorStep] = [
+        steps.rename_observations,
+        steps.add_batch_dim,
+        BatchFeaturesProcessorStep(ranks),
+    ]
     if config.use_language:
         input_steps.append(InstructionTokenizerProcessorStep(max_length=config.tokenizer_max_length))
     input_steps += [steps.to_device, steps.normalize]
-    return make_policy_processor_pipelines(input_steps=input_steps, output_steps=[steps.unnormalize, steps.to_cpu])
+    return make_policy_processor_pipelines(
+        input_steps=input_steps, output_steps=[steps.unnormalize, steps.to_cpu]
+    )

@@ -15,12 +15,24 @@ from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from .features import OBS_TACTILE_FORCE, OBS_TACTILE_LATENT, camera_key
 
-ARM_NAMES = tuple(f"arm.{j}" for j in ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3"))
+ARM_NAMES = tuple(
+    f"arm.{j}" for j in ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
+)
 HAND_NAMES = tuple(
     f"hand.{j}"
     for j in (
-        "thumb_rot", "thumb_mcp", "thumb_ip", "index_abd", "index_mcp", "index_pip",
-        "middle_mcp", "middle_pip", "ring_mcp", "ring_pip", "little_mcp", "little_pip",
+        "thumb_rot",
+        "thumb_mcp",
+        "thumb_ip",
+        "index_abd",
+        "index_mcp",
+        "index_pip",
+        "middle_mcp",
+        "middle_pip",
+        "ring_mcp",
+        "ring_pip",
+        "little_mcp",
+        "little_pip",
     )
 )
 OBS_TACTILE_RAW = "observation.tactile.raw"
@@ -28,7 +40,12 @@ TASKS = ("pick up the red mug", "grasp the blue bottle", "pick up the yellow ban
 
 
 def features(
-    arm: bool, cameras: Sequence[str], image_hw: tuple[int, int], tactile: bool = True, latent_dim: int = 128
+    arm: bool,
+    cameras: Sequence[str],
+    image_hw: tuple[int, int],
+    tactile: bool = True,
+    tactile_raw: bool = True,
+    latent_dim: int = 128,
 ) -> dict[str, dict]:
     """LeRobot feature spec: arm-hand (state/action 18) or hand-only (12), cameras, tactile force/latent/raw."""
     names = list(ARM_NAMES + HAND_NAMES) if arm else list(HAND_NAMES)
@@ -37,11 +54,16 @@ def features(
         "action": {"dtype": "float32", "shape": (len(names),), "names": names},
     }
     for cam in cameras:
-        spec[camera_key(cam)] = {"dtype": "image", "shape": (*image_hw, 3), "names": ["height", "width", "channels"]}
+        spec[camera_key(cam)] = {
+            "dtype": "image",
+            "shape": (*image_hw, 3),
+            "names": ["height", "width", "channels"],
+        }
     if tactile:
         spec[OBS_TACTILE_FORCE] = {"dtype": "float32", "shape": (5, 3), "names": None}
         spec[OBS_TACTILE_LATENT] = {"dtype": "float32", "shape": (5, latent_dim), "names": None}
-        spec[OBS_TACTILE_RAW] = {"dtype": "float32", "shape": (5, 10, 12, 3), "names": None}
+        if tactile_raw:
+            spec[OBS_TACTILE_RAW] = {"dtype": "float32", "shape": (5, 10, 12, 3), "names": None}
     return spec
 
 
@@ -57,6 +79,13 @@ def _render(hw: tuple[int, int], target: np.ndarray, reach: float, cam: int) -> 
     return img
 
 
+def _joints(t: int, reach_t: int, length: int, arm_goal: np.ndarray, closure: float) -> np.ndarray:
+    """Arm joints move to the goal until `reach_t`, then the hand closes: (n_arm + 12,) float32."""
+    reach = min(t, reach_t) / reach_t
+    grasp = max(0, t - reach_t) / max(1, length - reach_t)
+    return np.concatenate([reach * arm_goal, closure * grasp * np.ones(len(HAND_NAMES))]).astype(np.float32)
+
+
 def build(
     root: str | Path,
     *,
@@ -67,11 +96,18 @@ def build(
     cameras: Sequence[str] = ("wrist",),
     image_hw: tuple[int, int] = (24, 32),
     tactile: bool = True,
+    tactile_raw: bool = True,
     seed: int = 0,
 ) -> LeRobotDataset:
-    """Write and finalise a reach-then-grasp dataset at `root`; return it reopened for reading."""
-    spec = features(arm, cameras, image_hw, tactile)
-    ds = LeRobotDataset.create(repo_id, root=root, fps=30, features=spec, use_videos=False, video_backend="pyav")
+    """Write and finalise a reach-then-grasp dataset at `root`; return it reopened for reading.
+
+    `tactile_raw=False` leaves out the (5, 10, 12, 3) taxels, which the policy never reads but which
+    LeRobot decodes for every row of an action chunk (about 20 ms a sample here).
+    """
+    spec = features(arm, cameras, image_hw, tactile, tactile_raw)
+    ds = LeRobotDataset.create(
+        repo_id, root=root, fps=30, features=spec, use_videos=False, video_backend="pyav"
+    )
     gen = np.random.default_rng(seed)
     mixing = gen.normal(size=(3, 128)).astype(np.float32)  # a fixed 'autoencoder' from force to latent
     n_arm = len(ARM_NAMES) if arm else 0
@@ -82,18 +118,14 @@ def build(
         task = TASKS[ep % len(TASKS)]
         reach_t = episode_length // 2
         for t in range(episode_length):
-            def joints(k: int) -> np.ndarray:
-                reach = min(k, reach_t) / reach_t
-                grasp = max(0, k - reach_t) / max(1, episode_length - reach_t)
-                return np.concatenate([reach * arm_goal, closure * grasp * np.ones(len(HAND_NAMES))]).astype(np.float32)
-
             contact = max(0, t - reach_t - 2) / episode_length
             force = np.zeros((5, 3), dtype=np.float32)
             force[:, 2] = 8.0 * contact * gen.uniform(0.8, 1.2, size=5)
             force[:, :2] = gen.normal(scale=0.1 * contact, size=(5, 2))
             frame = {
-                "observation.state": joints(t) + gen.normal(scale=0.01, size=n_arm + len(HAND_NAMES)).astype(np.float32),
-                "action": joints(t + 1),
+                "observation.state": _joints(t, reach_t, episode_length, arm_goal, closure)
+                + gen.normal(scale=0.01, size=n_arm + len(HAND_NAMES)).astype(np.float32),
+                "action": _joints(t + 1, reach_t, episode_length, arm_goal, closure),
                 "task": task,
             }
             for i, cam in enumerate(cameras):
@@ -101,7 +133,10 @@ def build(
             if tactile:
                 frame[OBS_TACTILE_FORCE] = force
                 frame[OBS_TACTILE_LATENT] = np.tanh(force @ mixing).astype(np.float32)
-                frame[OBS_TACTILE_RAW] = np.broadcast_to(force[:, None, None, :] / 120.0, (5, 10, 12, 3)).astype(np.float32)
+            if tactile and tactile_raw:
+                frame[OBS_TACTILE_RAW] = np.broadcast_to(
+                    force[:, None, None, :] / 120.0, (5, 10, 12, 3)
+                ).astype(np.float32)
             ds.add_frame(frame)
         ds.save_episode()
     ds.finalize()

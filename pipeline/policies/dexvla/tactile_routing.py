@@ -1,4 +1,4 @@
-"""Tactile tokens (f^{tac-f}, f^{tac-s} per fingertip) and how they are routed into the trunk: uniform or phase-gated."""
+"""Tactile tokens (f^{tac-f}, f^{tac-s} per fingertip) and their routing into the trunk: uniform or gated."""
 
 from __future__ import annotations
 
@@ -59,13 +59,17 @@ class TactileRouting(nn.Module):
     g -> 0 removes tactile information from the policy, g = 1 is uniform fusion.
     """
 
-    def __init__(self, mode: str, state_dim: int, n_fingertips: int, hidden_dim: int, init_logit: float) -> None:
+    def __init__(
+        self, mode: str, state_dim: int, n_fingertips: int, hidden_dim: int, init_logit: float
+    ) -> None:
         super().__init__()
         if mode not in ("uniform", "phase_gated"):
             raise ValueError(f"tactile routing {mode!r}; choose 'uniform' or 'phase_gated'")
         self.mode = mode
         self.n_fingertips = n_fingertips
-        self.gate = PhaseGate(state_dim, n_fingertips, hidden_dim, init_logit) if mode == "phase_gated" else None
+        self.gate = (
+            PhaseGate(state_dim, n_fingertips, hidden_dim, init_logit) if mode == "phase_gated" else None
+        )
 
     def forward(self, force: Tensor, state: Tensor | None) -> tuple[Tensor, Tensor]:
         """force: (B, F, 3); state: (B, S) | None -> key bias (B, F) and gate value (B,) in (0, 1]."""

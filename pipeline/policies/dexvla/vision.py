@@ -1,4 +1,4 @@
-"""Per-camera vision: a small CNN trained from scratch that turns one image into a few tokens, and its augmentation."""
+"""Per-camera vision: a small CNN trained from scratch that turns an image into a few tokens; augmentation."""
 
 from __future__ import annotations
 
@@ -17,7 +17,9 @@ class ImageAugmentation(nn.Module):
     def __init__(self, max_shift_px: int, color_jitter: float) -> None:
         super().__init__()
         if max_shift_px < 0 or not 0.0 <= color_jitter < 1.0:
-            raise ValueError(f"max_shift_px={max_shift_px} must be >= 0 and color_jitter={color_jitter} in [0, 1)")
+            raise ValueError(
+                f"max_shift_px={max_shift_px} must be >= 0 and color_jitter={color_jitter} in [0, 1)"
+            )
         self.max_shift_px = max_shift_px
         self.color_jitter = color_jitter
 

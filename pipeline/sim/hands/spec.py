@@ -39,11 +39,12 @@ class FingerSpec:
 
 @dataclass(frozen=True)
 class ActuatorSpec:
-    """A position servo on one joint; `kp` in N m / rad."""
+    """A position servo on one joint; `kp` in N m / rad, `max_torque` its effort limit in N m."""
 
     name: str
     joint: str
     kp: float
+    max_torque: float = 1.0
 
 
 @dataclass(frozen=True)

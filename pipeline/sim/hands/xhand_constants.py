@@ -48,7 +48,7 @@ def _finger(name: str, x: float, lengths: tuple[float, float], abduction: bool =
 FINGERS = (
     FingerSpec(
         name="thumb",
-        base_pos=(0.008, 0.016, 0.018),
+        base_pos=(0.008, 0.016, 0.004),
         base_quat=THUMB_QUAT,
         segments=(
             SegmentSpec(
@@ -73,8 +73,11 @@ JOINT_ORDER = (
     "little_mcp", "little_pip",
 )  # fmt: skip
 
+FINGER_MAX_TORQUE = 1.2
 KP = {"thumb_rot": 3.0, "thumb_mcp": 2.5, "thumb_ip": 1.5, "index_abd": 1.0}
-ACTUATORS = tuple(ActuatorSpec(j, j, KP.get(j, 1.0)) for j in JOINT_ORDER)
+# Effort limits (N m): fingertip forces of ~10-20 N at these lever arms, as on a real Xhand-class hand.
+MAX_TORQUE = {"thumb_rot": 2.5, "thumb_mcp": 2.5, "thumb_ip": 1.5}
+ACTUATORS = tuple(ActuatorSpec(j, j, KP.get(j, 1.0), MAX_TORQUE.get(j, FINGER_MAX_TORQUE)) for j in JOINT_ORDER)
 
 OPEN_POSE = {j: 0.0 for j in JOINT_ORDER} | {"thumb_rot": 1.57, "thumb_mcp": -1.1, "thumb_ip": 1.0}
 CLOSED_POSE = {j: 0.0 for j in JOINT_ORDER} | {
