@@ -30,5 +30,5 @@ grasp_check:
   workers: 0            # 0 = one per core
 
 bench:
-  ticks: 600
-  repeats: 5
+  ticks: 150           # per timing block (5 s of holding at 30 Hz)
+  repeats: 5            # blocks, each after a fresh grasp; the JSON reports medians

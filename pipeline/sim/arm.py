@@ -10,6 +10,9 @@ import numpy as np
 from pipeline.sim import ur3e_constants as C
 from pipeline.sim.physics import ROBOT_COLLISION, quat_from_axis_angle
 
+# The base and the first link sit on the table mount; they never collide (they would with the table).
+MOUNT_COLLISION = dict(contype=0, conaffinity=0)
+
 
 def dh_transform(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
     """(4, 4) standard DH link transform Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
@@ -46,7 +49,7 @@ def add_ur3e(spec: mujoco.MjSpec, pos: Sequence[float], yaw: float = 0.0) -> muj
         pos=[0, 0, 0.045],
         rgba=[0.55, 0.58, 0.62, 1],
         mass=2.0,
-        **ROBOT_COLLISION,
+        **MOUNT_COLLISION,
     )
     parent = base
     for i in range(6):
@@ -76,7 +79,7 @@ def add_ur3e(spec: mujoco.MjSpec, pos: Sequence[float], yaw: float = 0.0) -> muj
             size=[r, r * 0.9, 0],
             rgba=[0.25, 0.45, 0.75, 1] if i % 2 else [0.75, 0.77, 0.8, 1],
             mass=C.LINK_MASS[i] * (0.4 if np.linalg.norm(end) > 1e-6 else 1.0),
-            **ROBOT_COLLISION,
+            **(MOUNT_COLLISION if i == 0 else ROBOT_COLLISION),
         )
         if np.linalg.norm(end) > 1e-6:
             body.add_geom(
@@ -86,7 +89,7 @@ def add_ur3e(spec: mujoco.MjSpec, pos: Sequence[float], yaw: float = 0.0) -> muj
                 size=[r * 0.8, 0, 0],
                 rgba=[0.75, 0.77, 0.8, 1],
                 mass=C.LINK_MASS[i] * 0.6,
-                **ROBOT_COLLISION,
+                **(MOUNT_COLLISION if i == 0 else ROBOT_COLLISION),
             )
         parent = body
     parent.add_site(name=C.FLANGE_SITE, pos=[0, 0, C.DH_D[5]], size=[0.005, 0, 0])

@@ -18,11 +18,13 @@ from pipeline.sim.env import DexEnv, EnvOptions
 from pipeline.sim.grasp_planner import closing_synergy, top_down_pregrasp
 from pipeline.sim.objects import Catalog, load_catalog
 from pipeline.sim.physics import matrix_from_quat
+from pipeline.sim.world import ARM_BASE_POS
 
 APPROACH_M = 0.08
 APPROACH_S = 0.6
 SETTLE_S = 0.3
 LIFT_S = 1.0
+REACH_S = 2.0  # arm mode: from home to above the object
 
 
 @dataclass(frozen=True)
@@ -41,34 +43,75 @@ def _interp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
     return a + (b - a) * s
 
 
+class _PoseDriver:
+    """Turns a hand base pose target into an env action: the pose itself (handheld) or IK joints (arm)."""
+
+    def __init__(self, env: DexEnv, obs: dict) -> None:
+        self.arm = env.options.mode == "arm"
+        if self.arm:
+            from pipeline.control.ik import ArmIK
+
+            self.ik = ArmIK(env.sim.hand, env.dt)
+            self.q = obs["arm_target"].astype(float)
+
+    def __call__(self, pose: np.ndarray) -> dict:
+        if not self.arm:
+            return {"base": pose}
+        self.q = self.ik.solve(self.q, pose)
+        return {"arm": self.q}
+
+
 def grasp_trial(
     sim: SimConfig, catalog: Catalog, name: str, cfg: GraspCheckConfig, seed: int,
-    on_tick: Callable[[DexEnv], None] | None = None,
+    on_tick: Callable[[DexEnv], None] | None = None, mode: str = "handheld",
 ) -> GraspResult:
     """Approach, close, lift `cfg.lift_m`, hold `cfg.hold_s`; measure what stayed in the hand.
 
-    `on_tick(env)` is called after every control tick (for rendering or logging a trial).
+    In `arm` mode the same hand-pose trajectory is tracked by the UR3e through QP IK, starting with a
+    reach from the arm's home pose. `on_tick(env)` is called after every control tick.
     """
-    sim = replace(sim, render=False, tactile=True)
-    env = DexEnv(sim, catalog, EnvOptions(mode="handheld", scene="single", max_time_s=60.0))
-    row = catalog.row(name)
-    obs, _ = env.reset(seed=derive_seed(seed, "grasp_check", name), options={"objects": [name]})
-    pregrasp = top_down_pregrasp(env.hand, obs["object_pose"].astype(float), (row.size_x, row.size_y, row.size_z))
+    env = DexEnv(replace(sim, render=False, tactile=True), catalog, EnvOptions(mode=mode, scene="single", max_time_s=60.0))
+    try:
+        return scripted_grasp(env, name, cfg, seed, on_tick)
+    finally:
+        env.close()
+
+
+def scripted_grasp(
+    env: DexEnv, name: str, cfg: GraspCheckConfig, seed: int, on_tick: Callable[[DexEnv], None] | None = None
+) -> GraspResult:
+    """Run the scripted grasp of object `name` in `env` (handheld or arm mode); the env stays open,
+    holding whatever it lifted, so callers (the benchmark) can go on stepping it."""
+    row = env.catalog.row(name)
+    seed = derive_seed(seed, "grasp_check", name)
+    obs, _ = env.reset(seed=seed, options={"objects": [name]})
+    away_from_arm = obs["object_pose"][:3] - np.array(ARM_BASE_POS) if env.options.mode == "arm" else None
+    pregrasp = top_down_pregrasp(env.hand, obs["object_pose"].astype(float), (row.size_x, row.size_y, row.size_z), away_from_arm)
     above = pregrasp.copy()
     above[2] += APPROACH_M
-    obs, _ = env.reset(seed=derive_seed(seed, "grasp_check", name), options={"objects": [name], "hand_pose": above})
-    hz = sim.control_hz
+    if env.options.mode == "handheld":
+        obs, _ = env.reset(seed=seed, options={"objects": [name], "hand_pose": above})
+    drive = _PoseDriver(env, obs)
+    hz = env.sim.control_hz
     peak = 0.0
 
-    def tick(base: np.ndarray, alpha: float) -> dict:
+    def tick(pose: np.ndarray, alpha: float) -> dict:
         nonlocal peak
-        o, *_ , info = env.step({"base": base, "hand": closing_synergy(env.hand, alpha)})
-        peak = max(peak, float(np.linalg.norm(o["tactile_force"], axis=1).max()))
+        o, *_, info = env.step(drive(pose) | {"hand": closing_synergy(env.hand, alpha)})
+        if "tactile_force" in o:
+            peak = max(peak, float(np.linalg.norm(o["tactile_force"], axis=1).max()))
         if on_tick is not None:
             on_tick(env)
         o["_info"] = info
         return o
 
+    if env.options.mode == "arm":  # reach the approach pose from home
+        start = obs["ee_pose"].astype(float)
+        n = int(REACH_S * hz)
+        for k in range(n):
+            obs = tick(np.concatenate([_interp(start[:3], above[:3], (k + 1) / n), above[3:]]), 0.0)
+        for _ in range(int(SETTLE_S * hz)):
+            obs = tick(above, 0.0)
     n = int(APPROACH_S * hz)
     for k in range(n):
         obs = tick(_interp(above, pregrasp, (k + 1) / n), 0.0)
@@ -89,7 +132,6 @@ def grasp_trial(
     rel1 = _in_hand(obs)
     lift = float(obs["object_pose"][2]) - start_z
     grasped = bool(obs["_info"]["success"]["grasped"])
-    env.close()
     return GraspResult(
         name=name, held=bool(grasped and lift >= cfg.held_min_lift_m), lift_m=round(lift, 4),
         slip_mm=round(1000 * float(np.linalg.norm(rel1 - rel0)), 3), peak_tip_force_n=round(peak, 3),

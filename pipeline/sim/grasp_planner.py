@@ -23,11 +23,15 @@ def palm_down_rotation(finger_dir: np.ndarray) -> np.ndarray:
     return np.stack([x, y, z], axis=1)
 
 
-def top_down_pregrasp(hand: HandSpec, object_pose: np.ndarray, size_xyz: tuple[float, float, float]) -> np.ndarray:
+def top_down_pregrasp(
+    hand: HandSpec, object_pose: np.ndarray, size_xyz: tuple[float, float, float], finger_hint: np.ndarray | None = None
+) -> np.ndarray:
     """(7,) hand base pose [pos, quat] over an object at `object_pose` (bounding-box centre, quat).
 
     The fingers point along the object's narrower horizontal axis so the thumb and fingers oppose
-    across its grasp width; the object sits under the palm just inside the finger roots.
+    across its grasp width; the object sits under the palm just inside the finger roots. With
+    `finger_hint` (a world direction) the fingers point the way of the hint along that axis (an arm
+    reaches with its fingers pointing away from its base).
     """
     R_obj = matrix_from_quat(object_pose[3:])
     sx, sy, sz = size_xyz
@@ -35,6 +39,8 @@ def top_down_pregrasp(hand: HandSpec, object_pose: np.ndarray, size_xyz: tuple[f
     if abs(axis[2]) > 0.9:  # tipped over: use whichever body axis is most horizontal
         axis = min((R_obj[:, i] for i in range(3)), key=lambda a: abs(a[2]))
     axis = np.array([axis[0], axis[1], 0.0]) / np.linalg.norm(axis[:2])
+    if finger_hint is not None and float(axis[:2] @ np.asarray(finger_hint)[:2]) < 0:
+        axis = -axis
     width = float(np.abs(axis @ R_obj) @ np.array(size_xyz))  # bounding-box extent along the grasp axis
     half_world = np.abs(R_obj) @ (0.5 * np.array(size_xyz))
     R = palm_down_rotation(axis)

@@ -15,6 +15,7 @@ collision surface (../shared/reference/mujoco-sim-facts.md), so it is not used h
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -83,101 +84,131 @@ class TactileSensor:
         hn = hand_names(hand)
         self.tip_bodies = np.array([model.body(b).id for b in hn.tip_bodies])
         tip_geoms = [model.geom(g).id for g in hn.tip_geoms]
-        self.geom_to_tip = {g: i for i, g in enumerate(tip_geoms)}
-        self._tip_geom_array = np.array(tip_geoms)
         self.pads = [
             pad_geometry(f.segments[-1].length, f.segments[-1].radius, hand.pad) for f in hand.fingers
         ]
         self.shape = (len(tip_geoms), hand.pad.rows, hand.pad.cols, 3)
+        tip_of_geom = [-1] * model.ngeom
+        for i, g in enumerate(tip_geoms):
+            tip_of_geom[g] = i
+        # plain Python lists: the per-contact code reads them as floats
+        self._tip_of_geom_list = tip_of_geom
+        self._tip_body_list = [int(b) for b in self.tip_bodies]
+        self._geom_body_list = model.geom_bodyid.tolist()
+        self._length_list = [p.length for p in self.pads]
+        self._radius_list = [p.radius for p in self.pads]
+        self._s_lo_list = [p.s_bounds[0] for p in self.pads]
+        self._s_hi_list = [p.s_bounds[1] for p in self.pads]
+        self._phi_bound_list = [p.phi_bound for p in self.pads]
         self._f6 = np.zeros(6)
-        self._v1, self._v2 = np.zeros(6), np.zeros(6)
+        self._v6 = np.zeros(6)
 
     def read(self, data: mujoco.MjData, raw: bool = True) -> TactileReading:
-        out_raw = np.zeros(self.shape, dtype=np.float32)
-        force = np.zeros((self.shape[0], 3))
-        slip_num = np.zeros(self.shape[0])
-        slip_den = np.zeros(self.shape[0])
+        """All fingertips. Per-contact geometry runs on Python floats: with the handful of contacts
+        a grasp has, that is several times faster than small numpy arrays."""
+        n_tips = self.shape[0]
+        force = [[0.0, 0.0, 0.0] for _ in range(n_tips)]
+        slip_num, slip_den = [0.0] * n_tips, [0.0] * n_tips
+        patches: list[list[tuple[float, float, float, tuple[float, float, float]]]] = [[] for _ in range(n_tips)]
         n = data.ncon
         if n:
-            geoms = data.contact.geom[:n]
-            hits = np.nonzero(np.isin(geoms, self._tip_geom_array).any(axis=1))[0]
-            for i in hits:
-                self._add_contact(data, int(i), out_raw, force, slip_num, slip_den, raw)
-        slip = np.divide(slip_num, slip_den, out=np.zeros_like(slip_num), where=slip_den > 0)
-        return TactileReading(out_raw, force.astype(np.float32), slip.astype(np.float32))
+            con = data.contact
+            geoms = con.geom[:n].tolist()
+            tip_of = self._tip_of_geom_list
+            velocities: dict[int, list[float]] = {}
+            for i, (g1, g2) in enumerate(geoms):
+                t1, t2 = tip_of[g1], tip_of[g2]
+                if (t1 < 0 and t2 < 0) or con.efc_address[i] < 0:
+                    continue
+                mujoco.mj_contactForce(self.model, data, i, self._f6)
+                fr = con.frame[i].tolist()
+                fc = self._f6[:3].tolist()
+                # world force on geom2: frame^T f
+                fw = [fr[0] * fc[0] + fr[3] * fc[1] + fr[6] * fc[2],
+                      fr[1] * fc[0] + fr[4] * fc[1] + fr[7] * fc[2],
+                      fr[2] * fc[0] + fr[5] * fc[1] + fr[8] * fc[2]]  # fmt: skip
+                pos = con.pos[i].tolist()
+                for tip, sign, own, other in ((t1, 1.0, g1, g2), (t2, -1.0, g2, g1)):
+                    if tip < 0:
+                        continue
+                    # sign: the fingertip pushes the other body with +f_on_geom2 when it is geom1
+                    self._add_side(data, tip, sign, own, other, pos, fw, fr, force, slip_num, slip_den, patches[tip], velocities)
+        out_raw = np.zeros(self.shape, dtype=np.float32)
+        if raw:
+            for tip, contacts in enumerate(patches):
+                if contacts:
+                    out_raw[tip] = self._taxel_map(tip, contacts)
+        slip = [a / b if b > 0 else 0.0 for a, b in zip(slip_num, slip_den)]
+        return TactileReading(out_raw, np.array(force, dtype=np.float32), np.array(slip, dtype=np.float32))
 
-    def _add_contact(self, data, i, out_raw, force, slip_num, slip_den, raw) -> None:
-        c = data.contact[i]
-        if c.efc_address < 0:
-            return
-        g1, g2 = int(c.geom[0]), int(c.geom[1])
-        mujoco.mj_contactForce(self.model, data, i, self._f6)
-        frame = c.frame.reshape(3, 3)
-        f_world = frame.T @ self._f6[:3]  # on geom2
-        for geom, sign, other in ((g1, -1.0, g2), (g2, 1.0, g1)):
-            tip = self.geom_to_tip.get(geom)
-            if tip is None:
-                continue
-            body = self.tip_bodies[tip]
-            R = data.xmat[body].reshape(3, 3)
-            p_local = R.T @ (c.pos - data.xpos[body])
-            f_local = -R.T @ (sign * f_world)  # force the fingertip applies to the other body
-            pad = self.pads[tip]
-            where = _pad_coords(pad, p_local)
-            if where is None:
-                continue
-            force[tip] += f_local
-            fn = max(float(f_local @ _surface_normal(pad, p_local)), 0.0)
-            if raw:
-                w = _patch_weights(pad, *where, fn)
-                out_raw[tip] += (w[..., None] * np.einsum("rcij,j->rci", pad.frames, f_local)).astype(np.float32)
-            speed = self._sliding_speed(data, c, geom, other, frame[0])
-            slip_num[tip] += fn * speed
-            slip_den[tip] += fn
+    def _add_side(self, data, tip, sign, own, other, pos, fw, fr, force, slip_num, slip_den, patches, velocities) -> None:
+        body = self._tip_body_list[tip]
+        R = data.xmat[body].tolist()
+        x = data.xpos[body].tolist()
+        d = (pos[0] - x[0], pos[1] - x[1], pos[2] - x[2])
+        # local = R^T v
+        p = (R[0] * d[0] + R[3] * d[1] + R[6] * d[2], R[1] * d[0] + R[4] * d[1] + R[7] * d[2], R[2] * d[0] + R[5] * d[1] + R[8] * d[2])
+        f = (sign * (R[0] * fw[0] + R[3] * fw[1] + R[6] * fw[2]),
+             sign * (R[1] * fw[0] + R[4] * fw[1] + R[7] * fw[2]),
+             sign * (R[2] * fw[0] + R[5] * fw[1] + R[8] * fw[2]))  # fmt: skip
+        length, radius = self._length_list[tip], self._radius_list[tip]
+        if p[2] > length:
+            vz = p[2] - length
+            s = length + radius * math.atan2(vz, math.hypot(p[0], p[1]))
+            c = (0.0, 0.0, length)
+        else:
+            s = p[2]
+            c = (0.0, 0.0, max(p[2], 0.0))
+        phi = math.atan2(p[0], p[1])
+        if not (self._s_lo_list[tip] <= s <= self._s_hi_list[tip]) or abs(phi) > self._phi_bound_list[tip]:
+            return  # off the pad: the sensor does not feel it
+        nx, ny, nz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+        norm = math.sqrt(nx * nx + ny * ny + nz * nz) + 1e-12
+        fn = max((f[0] * nx + f[1] * ny + f[2] * nz) / norm, 0.0)
+        acc = force[tip]
+        acc[0] += f[0]
+        acc[1] += f[1]
+        acc[2] += f[2]
+        patches.append((s, phi, fn, f))
+        rel = self._point_velocity(data, own, pos, velocities)
+        rel_o = self._point_velocity(data, other, pos, velocities)
+        rx, ry, rz = rel[0] - rel_o[0], rel[1] - rel_o[1], rel[2] - rel_o[2]
+        vn = rx * fr[0] + ry * fr[1] + rz * fr[2]
+        tx, ty, tz = rx - vn * fr[0], ry - vn * fr[1], rz - vn * fr[2]
+        slip_num[tip] += fn * math.sqrt(tx * tx + ty * ty + tz * tz)
+        slip_den[tip] += fn
 
-    def _sliding_speed(self, data, c, geom, other, normal) -> float:
-        m = self.model
-        v = []
-        for g, buf in ((geom, self._v1), (other, self._v2)):
-            b = m.geom_bodyid[g]
-            mujoco.mj_objectVelocity(m, data, mujoco.mjtObj.mjOBJ_BODY, b, buf, 0)
-            v.append(buf[3:] + np.cross(buf[:3], c.pos - data.xpos[b]))
-        rel = v[0] - v[1]
-        rel_t = rel - (rel @ normal) * normal
-        return float(np.linalg.norm(rel_t))
+    def _point_velocity(self, data, geom: int, pos, velocities: dict[int, list[float]]) -> tuple[float, float, float]:
+        body = self._geom_body_list[geom]
+        v = velocities.get(body)
+        if v is None:
+            mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_BODY, body, self._v6, 0)
+            v = velocities[body] = self._v6.tolist()
+        x = data.xpos[body].tolist()
+        r = (pos[0] - x[0], pos[1] - x[1], pos[2] - x[2])
+        return (v[3] + v[1] * r[2] - v[2] * r[1], v[4] + v[2] * r[0] - v[0] * r[2], v[5] + v[0] * r[1] - v[1] * r[0])
 
-
-def _surface_normal(pad: PadGeometry, p: np.ndarray) -> np.ndarray:
-    centre = np.array([0.0, 0.0, min(max(p[2], 0.0), pad.length)])
-    n = p - centre
-    return n / (np.linalg.norm(n) + 1e-12)
-
-
-def _pad_coords(pad: PadGeometry, p: np.ndarray) -> tuple[float, float] | None:
-    """(s, phi) of a point on the tip capsule, or None when it is off the pad."""
-    if p[2] <= pad.length:
-        s, phi = float(p[2]), float(np.arctan2(p[0], p[1]))
-    else:
-        v = p - np.array([0.0, 0.0, pad.length])
-        rho = float(np.hypot(v[0], v[1]))
-        s = pad.length + pad.radius * float(np.arctan2(v[2], rho))
-        phi = float(np.arctan2(v[0], v[1]))
-    if not (pad.s_bounds[0] <= s <= pad.s_bounds[1]) or abs(phi) > pad.phi_bound:
-        return None
-    return s, phi
+    def _taxel_map(self, tip: int, contacts: list) -> np.ndarray:
+        """(R, C, 3) [normal, shear_1, shear_2] per taxel from the contacts on one pad."""
+        pad = self.pads[tip]
+        vectors = np.zeros(pad.pos.shape)
+        for s, phi, fn, f in contacts:
+            vectors += _patch_weights(pad, s, phi, fn)[..., None] * np.asarray(f)
+        return np.einsum("rcij,rcj->rci", pad.frames, vectors)
 
 
 def _patch_weights(pad: PadGeometry, s: float, phi: float, fn: float) -> np.ndarray:
     """(R, C) weights summing to 1: the contact patch around (s, phi)."""
-    sigma = float(np.clip(PATCH_RADIUS_AT_1N * np.cbrt(max(fn, 1e-6)), *PATCH_RADIUS_RANGE))
-    ds = (pad.s - s)[:, None]
-    dw = (pad.radius * (pad.phi - phi))[None, :]
-    d2 = (ds**2 + dw**2) / sigma**2
-    w = np.where(d2 <= KERNEL_CUTOFF**2, np.exp(-0.5 * d2), 0.0)
+    sigma = min(max(PATCH_RADIUS_AT_1N * math.cbrt(max(fn, 1e-6)), PATCH_RADIUS_RANGE[0]), PATCH_RADIUS_RANGE[1])
+    ds2 = ((pad.s - s) / sigma) ** 2
+    dw2 = ((pad.radius / sigma) * (pad.phi - phi)) ** 2
+    d2 = ds2[:, None] + dw2[None, :]
+    w = np.exp(-0.5 * d2)
+    w[d2 > KERNEL_CUTOFF**2] = 0.0
     total = w.sum()
     if total <= 0:  # a very small patch between taxels: give it to the nearest taxel
         w = np.zeros_like(d2)
-        w[np.unravel_index(np.argmin(d2), d2.shape)] = 1.0
+        w.flat[np.argmin(d2)] = 1.0
         return w
     return w / total
 

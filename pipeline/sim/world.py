@@ -22,6 +22,7 @@ MODES: tuple[str, ...] = ("handheld", "arm")
 TABLE_HALF = (0.45, 0.45, 0.02)  # table top; its surface is the world's z = 0
 WORKSPACE_CENTER = (0.05, 0.0)  # where objects are placed (x, y), m
 ARM_BASE_POS = (-0.32, 0.0, 0.0)
+ARM_BASE_YAW = np.pi  # the DH chain reaches along its base -x at q = 0; face it toward the workspace
 HAND_MOCAP = "hand_target"
 TARGET_REGION = "target_region"
 # D435i colour stream: 69 x 42 deg; the scene cameras look at the workspace from two sides.
@@ -30,6 +31,7 @@ SCENE_CAMERAS = {
     "scene_right": dict(eye=(0.50, -0.42, 0.42), target=(0.05, 0.0, 0.04), fovy=42.0),
 }
 # Hand on the flange: wrist at the tool flange, fingers along the flange z axis.
+RENDER_SLICES, RENDER_STACKS = 16, 8  # MuJoCo defaults 28, 16
 FLANGE_TO_HAND_QUAT = tuple(quat_from_axis_angle((0, 0, 1), np.pi / 2))
 
 
@@ -68,6 +70,9 @@ def build_spec(layout: WorldLayout, timestep: float, image_size: tuple[int, int]
     spec.modelname = f"dexcopilot_{layout.mode}"
     apply_solver_options(spec, timestep)
     spec.visual.quality.offsamples = 0
+    # Coarser tessellation of capsules/cylinders/spheres: half the software-GL cost at these image sizes.
+    spec.visual.quality.numslices = RENDER_SLICES
+    spec.visual.quality.numstacks = RENDER_STACKS
     spec.visual.global_.offwidth = max(640, image_size[1])
     spec.visual.global_.offheight = max(480, image_size[0])
     spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
@@ -88,7 +93,7 @@ def build_spec(layout: WorldLayout, timestep: float, image_size: tuple[int, int]
         weld.solref = [0.005, 1.0]
         weld.solimp = [0.95, 0.99, 0.001, 0.5, 2.0]
     else:
-        link6 = add_ur3e(spec, ARM_BASE_POS)
+        link6 = add_ur3e(spec, ARM_BASE_POS, yaw=ARM_BASE_YAW)
         add_hand(spec, link6, hand, pos=(0.0, 0.0, UR.DH_D[5]), quat=FLANGE_TO_HAND_QUAT)
     if layout.objects:
         from pipeline.sim.object_geometry import add_object
@@ -105,12 +110,19 @@ def build_spec(layout: WorldLayout, timestep: float, image_size: tuple[int, int]
 
 def _add_table(spec: mujoco.MjSpec, layout: WorldLayout) -> None:
     spec.worldbody.add_light(name="key", pos=[0.3, 0.2, 1.5], dir=[-0.2, -0.1, -1], diffuse=[0.6, 0.6, 0.6], castshadow=False)
+    # The table top collides as a plane (analytic contacts with every primitive, much cheaper than
+    # box-vs-convex), so nothing falls off it; the box is what the cameras see.
     spec.worldbody.add_geom(
-        name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(TABLE_HALF),
-        pos=[WORKSPACE_CENTER[0] - 0.05, 0.0, -TABLE_HALF[2]], rgba=[0.62, 0.5, 0.38, 1],
+        name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[TABLE_HALF[0], TABLE_HALF[1], 0.05],
+        pos=[WORKSPACE_CENTER[0] - 0.05, 0.0, 0.0], rgba=[0.62, 0.5, 0.38, 1],
         condim=4, friction=[0.8, 0.01, 0.0001], solref=CONTACT_SOLREF, solimp=CONTACT_SOLIMP, **WORLD_COLLISION,
     )
     spec.worldbody.add_geom(
+        name="table_body", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(TABLE_HALF),
+        pos=[WORKSPACE_CENTER[0] - 0.05, 0.0, -TABLE_HALF[2] - 0.0005], rgba=[0.62, 0.5, 0.38, 1],
+        contype=0, conaffinity=0,
+    )
+    spec.worldbody.add_geom(
         name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2, 2, 0.1], pos=[0, 0, -0.75],
-        rgba=[0.3, 0.32, 0.35, 1], **WORLD_COLLISION,
+        rgba=[0.3, 0.32, 0.35, 1], contype=0, conaffinity=0,
     )

@@ -1,0 +1,1 @@
+"""Control: inverse kinematics for the arm (and, later, relative motion mapping and the hand controllers)."""
