@@ -43,3 +43,12 @@ stages:
     metrics:
       - reports/bench/sim.json:
           cache: false
+
+  bench_policy:
+    cmd: python -m benchmarks.policy
+    deps:
+      - pipeline/policies
+      - benchmarks/policy.py
+    metrics:
+      - reports/bench/policy.json:
+          cache: false

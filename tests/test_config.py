@@ -61,3 +61,19 @@ def test_bad_value_and_bad_yaml(tmp_path):
         load_params(_write(tmp_path, "sim: [unclosed"))
     with pytest.raises(ConfigError, match="params file not found"):
         load_params(tmp_path / "nope.yaml")
+
+
+def test_stage_reports_a_bad_params_file_and_writes_nothing(tmp_path):
+    import subprocess
+    import sys
+
+    raw = _defaults()
+    raw["objects"]["n_unseen"] = "thirty"
+    bad = _write(tmp_path, raw)
+    out = tmp_path / "out"
+    out.mkdir()
+    run = subprocess.run([sys.executable, "-m", "stages.objects", "--params", str(bad)], cwd=out, capture_output=True, text=True,
+                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    assert run.returncode != 0
+    assert "key 'objects.n_unseen': expected int, got 'thirty'" in run.stderr
+    assert not any(out.iterdir())
