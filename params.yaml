@@ -29,6 +29,34 @@ grasp_check:
   max_objects: 0        # 0 = the whole catalog
   workers: 0            # 0 = one per core
 
+hand_demos:
+  n_controller: 68        # the paper's 68 parameterised force-adaptive demos
+  n_teleop: 150           # the paper's 150 human hand-teleop demos (simulated operator)
+  split: hand_train
+  workers: 0              # 0 = one per core
+  # force-adaptive controller q_c(i) = q_m(i) + q0 exp(-k f_z(i)), sampled per demo
+  controller_q0: [0.6, 1.1]             # rad
+  controller_k: [0.02, 0.08]            # 1/N
+  controller_finger_scale: [0.85, 1.15]
+  controller_thumb_lag_s: [0.0, 0.3]
+  # simulated hand teleoperation (retargeted human hand, no tactile feedback)
+  teleop_reaction_delay_s: [0.1, 0.4]
+  teleop_close_s: [0.4, 1.0]
+  teleop_closure: [0.55, 1.0]           # fraction of the open -> closed synergy
+  teleop_finger_variation: [-0.15, 0.1]
+  teleop_thumb_lag_s: [0.0, 0.25]
+  teleop_tracking_noise_rad: [0.005, 0.03]
+  teleop_tremor_rad: [0.0, 0.03]
+  teleop_tremor_hz: [4.0, 10.0]
+  # simulated handheld operator (moves the hand: approach, wait, lift, hold)
+  operator_approach_s: [0.8, 1.6]
+  operator_approach_tilt_deg: [0.0, 45.0]
+  operator_grasp_wait_s: [0.8, 1.5]
+  operator_reaction_delay_s: [0.15, 0.4]
+  operator_position_error_m: [-0.006, 0.006]
+  operator_tremor_m: [0.0005, 0.002]
+  operator_tremor_hz: [6.0, 11.0]
+
 bench:
   ticks: 150           # per timing block (5 s of holding at 30 Hz)
   repeats: 5            # blocks, each after a fresh grasp; the JSON reports medians

@@ -82,6 +82,55 @@ class GraspCheckConfig:
     workers: int = 0  # 0 = one per core
 
 
+Range = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class HandDemosConfig:
+    """The `hand_demos` collection: force-adaptive controller and simulated hand-teleop demos.
+
+    Every range is [low, high] and is sampled uniformly per episode from the project seed.
+    """
+
+    n_controller: int = 68  # the paper's 68 parameterised force-adaptive demonstrations
+    n_teleop: int = 150  # the paper's 150 hand-teleoperation demonstrations
+    split: str = "hand_train"
+    workers: int = 0  # 0 = one per core
+    # force-adaptive controller q_c = q_m + q0 exp(-k f_z) (pipeline/control/force_adaptive.py)
+    controller_q0: Range = (0.6, 1.1)
+    controller_k: Range = (0.02, 0.08)
+    controller_finger_scale: Range = (0.85, 1.15)
+    controller_thumb_lag_s: Range = (0.0, 0.3)
+    # simulated hand teleoperation (pipeline/teleop/hand_teleop.py)
+    teleop_reaction_delay_s: Range = (0.1, 0.4)
+    teleop_close_s: Range = (0.4, 1.0)
+    teleop_closure: Range = (0.55, 1.0)
+    teleop_finger_variation: Range = (-0.15, 0.1)
+    teleop_thumb_lag_s: Range = (0.0, 0.25)
+    teleop_tracking_noise_rad: Range = (0.005, 0.03)
+    teleop_tremor_rad: Range = (0.0, 0.03)
+    teleop_tremor_hz: Range = (4.0, 10.0)
+    # simulated handheld operator (pipeline/teleop/handheld_operator.py)
+    operator_approach_s: Range = (0.8, 1.6)
+    operator_approach_tilt_deg: Range = (0.0, 45.0)
+    operator_grasp_wait_s: Range = (0.8, 1.5)
+    operator_reaction_delay_s: Range = (0.15, 0.4)
+    operator_position_error_m: Range = (-0.006, 0.006)
+    operator_tremor_m: Range = (0.0005, 0.002)
+    operator_tremor_hz: Range = (6.0, 11.0)
+
+    def __post_init__(self) -> None:
+        _check(self.n_controller >= 0 and self.n_teleop >= 0, "hand_demos.n_controller/n_teleop", "must be >= 0", (self.n_controller, self.n_teleop))
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, tuple):
+                _check(value[0] <= value[1], f"hand_demos.{f.name}", "must be [low, high] with low <= high", value)
+
+    def ranges(self, prefix: str) -> dict[str, Range]:
+        """The ranges of one group ('controller', 'teleop', 'operator') without the prefix."""
+        return {f.name.removeprefix(prefix + "_"): getattr(self, f.name) for f in dataclasses.fields(self) if f.name.startswith(prefix + "_")}
+
+
 @dataclass(frozen=True)
 class BenchConfig:
     """The simulation speed benchmark."""
@@ -98,6 +147,7 @@ class Params:
     sim: SimConfig = field(default_factory=SimConfig)
     objects: ObjectsConfig = field(default_factory=ObjectsConfig)
     grasp_check: GraspCheckConfig = field(default_factory=GraspCheckConfig)
+    hand_demos: HandDemosConfig = field(default_factory=HandDemosConfig)
     bench: BenchConfig = field(default_factory=BenchConfig)
 
 

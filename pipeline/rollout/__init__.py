@@ -1,0 +1,1 @@
+"""Rollouts: run an operator/controller combination in the env and record the frames."""
