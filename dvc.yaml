@@ -30,6 +30,26 @@ stages:
       - reports/sim/grasp_check.json:
           cache: false
 
+  hand_demos:
+    cmd: python -m stages.hand_demos
+    deps:
+      - data/objects/catalog.parquet
+      - pipeline/sim
+      - pipeline/control
+      - pipeline/teleop
+      - pipeline/rollout
+      - pipeline/data
+      - stages/hand_demos.py
+    params:
+      - seed
+      - sim
+      - hand_demos
+    outs:
+      - data/hand_demos
+    metrics:
+      - reports/hand_demos/metrics.json:
+          cache: false
+
   bench_sim:
     cmd: python -m benchmarks.sim
     deps:

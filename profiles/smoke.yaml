@@ -1,8 +1,11 @@
-# Smoke profile: overrides merged onto params.yaml by `python -m stages.profile smoke`
+# Smoke profile: overrides merged onto params.yaml by `python -m pipeline.profiles smoke`
 # (tests run the whole DAG with it in a temporary copy of the repo).
 grasp_check:
   max_objects: 6
   hold_s: 0.5
+hand_demos:
+  n_controller: 4
+  n_teleop: 6
 bench:
   ticks: 60
   repeats: 2

@@ -13,6 +13,7 @@ import numpy as np
 
 from pipeline.config import HandDemosConfig, SimConfig, replace
 from pipeline.control.force_adaptive import ForceAdaptiveController, ForceAdaptiveParams
+from pipeline.data.schema import HAND_SOURCE, Source
 from pipeline.seeding import derive_seed, rng
 from pipeline.sim.env import DexEnv, EnvOptions
 from pipeline.sim.grasp_planner import top_down_pregrasp
@@ -65,6 +66,7 @@ def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, controll
         pregrasp = top_down_pregrasp(env.hand, obs["object_pose"].astype(float), (row.size_x, row.size_y, row.size_z))
         operator = HandheldOperator(spec.operator, pregrasp, rng(spec.seed, "operator"), env.dt)
         obs, _ = env.reset(seed=derive_seed(spec.seed, "scene"), options={"objects": [spec.object], "hand_pose": operator.start_pose})
+        source_code = int(Source.POLICY if controller is not None else Source.parse(spec.source))
         controller = controller if controller is not None else make_controller(spec, env)
         idle = obs["hand_target"].copy()
         rows: list[dict[str, np.ndarray]] = []
@@ -83,7 +85,7 @@ def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, controll
                 if not rows:
                     controller.reset()
                 action = act_on(controller, obs)
-                rows.append(_frame(obs, action))
+                rows.append(_frame(obs, action, source_code))
             if operator.phase == "hold":
                 hold_in_hand.append(_in_hand(obs))
                 hold_force.append(float(obs["tactile_raw"][..., 0].sum()))
@@ -116,8 +118,9 @@ def _in_hand(obs: dict) -> np.ndarray:
     return R.T @ (obs["object_pose"][:3].astype(float) - obs["ee_pose"][:3].astype(float))
 
 
-def _frame(obs: dict, action: np.ndarray) -> dict[str, np.ndarray]:
+def _frame(obs: dict, action: np.ndarray, source: int) -> dict[str, np.ndarray]:
     return {
+        HAND_SOURCE: np.array([source], dtype=np.int64),
         "observation.state": obs["hand_qpos"],
         "observation.effort": obs["hand_effort"],
         "observation.tactile.raw": obs["tactile_raw"],

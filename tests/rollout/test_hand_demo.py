@@ -22,7 +22,7 @@ def test_episode_is_recorded_and_reproducible(catalog):
         T = len(d1.frames["action"])
         assert 60 < T < 200
         shapes = {k: v.shape[1:] for k, v in d1.frames.items()}
-        assert shapes == {"observation.state": (12,), "observation.effort": (12,), "observation.tactile.raw": (5, 10, 12, 3),
+        assert shapes == {"provenance.hand_source": (1,), "observation.state": (12,), "observation.effort": (12,), "observation.tactile.raw": (5, 10, 12, 3),
                           "observation.tactile.force": (5, 3), "observation.tactile.slip": (5,), "action": (12,)}
         for k in d1.frames:
             np.testing.assert_array_equal(d1.frames[k], d2.frames[k])

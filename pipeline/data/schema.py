@@ -1,0 +1,239 @@
+"""The LeRobot feature schemas of the project's datasets, versioned, declared in one place.
+
+A schema is built from feature builders (joint vectors, tactile, cameras, provenance) parameterised
+by the hand's joint names and taxel layout, so another hand or a new dataset is one more function.
+`DatasetSchema.lerobot_features()` is what `LeRobotDataset.create(features=...)` takes.
+
+Provenance: every frame records which source produced its hand action as an int64 code of `Source`
+in `provenance.hand_source`. It is deliberately not under `action.`: LeRobot's
+`dataset_to_policy_features` turns every key starting with `action` into a policy output, and
+every key starting with `observation` into a policy input, so provenance lives under its own prefix
+(later `provenance.arm_source` and `provenance.intervention` join it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pipeline.errors import DatasetError
+
+if TYPE_CHECKING:
+    from pipeline.sim.hands.spec import HandSpec
+
+# Bump when a feature of any schema below changes (key, dtype, shape, names, unit or meaning).
+SCHEMA_VERSION = 1
+HAND_DEMOS = "hand_demos"
+
+HAND_PREFIX = "hand."
+OBS_STATE = "observation.state"
+OBS_EFFORT = "observation.effort"
+OBS_TACTILE_RAW = "observation.tactile.raw"
+OBS_TACTILE_FORCE = "observation.tactile.force"
+OBS_TACTILE_SLIP = "observation.tactile.slip"
+ACTION = "action"
+HAND_SOURCE = "provenance.hand_source"
+# LeRobot fills these itself (add_frame / save_episode); a schema may not declare them.
+LEROBOT_RESERVED = ("task", "timestamp", "frame_index", "episode_index", "index", "task_index")
+TAXEL_COMPONENTS = ("normal", "shear_1", "shear_2")  # taxel frame; shear_1 runs proximal -> distal
+TIP_AXES = ("x", "y", "z")  # fingertip body frame
+
+
+class Source(IntEnum):
+    """Who produced an action. Stored per frame as its int code; names are lower case in metadata."""
+
+    CONTROLLER = 0  # the force-adaptive grasp controller (scripted, parameterised)
+    TELEOP = 1  # hand teleoperation (in simulation: a simulated operator model)
+    POLICY = 2  # an autonomous learned policy (LSTM, DexGrasp-VLA, pi_uni) in rollout
+    COPILOT = 3  # the hand copilot driving the hand under shared autonomy
+    OPERATOR = 4  # the operator driving the arm, or taking over during a recovery
+
+    @property
+    def label(self) -> str:
+        return self.name.lower()
+
+    @classmethod
+    def parse(cls, value: str | int | Source) -> Source:
+        """`"teleop"`, `1` or `Source.TELEOP` -> `Source.TELEOP`; anything else is a DatasetError."""
+        try:
+            if isinstance(value, str):
+                return cls[value.upper()]
+            return cls(int(value))
+        except (KeyError, ValueError):
+            known = ", ".join(f"{s.label} ({s.value})" for s in cls)
+            raise DatasetError(f"unknown action source {value!r}; known sources: {known}") from None
+
+
+@dataclass(frozen=True)
+class FeatureSpec:
+    """One LeRobot feature plus the unit and meaning LeRobot has no field for (shown in the card)."""
+
+    key: str
+    dtype: str  # a numpy dtype name, or LeRobot's "image" / "video"
+    shape: tuple[int, ...]
+    names: tuple[str, ...] | None  # per-element names (1-D) or per-axis names (N-D, as for images)
+    unit: str
+    description: str
+
+    @property
+    def is_visual(self) -> bool:
+        return self.dtype in ("image", "video")
+
+    def lerobot(self) -> dict:
+        return {"dtype": self.dtype, "shape": self.shape, "names": None if self.names is None else list(self.names)}
+
+
+@dataclass(frozen=True)
+class DatasetSchema:
+    """A named, versioned set of features; the order is the column order of the dataset."""
+
+    name: str
+    version: int
+    features: tuple[FeatureSpec, ...]
+
+    def __post_init__(self) -> None:
+        keys = [f.key for f in self.features]
+        dupes = sorted({k for k in keys if keys.count(k) > 1})
+        if dupes:
+            raise DatasetError(f"schema {self.name}: duplicate feature keys {dupes}")
+        bad = [k for k in keys if "/" in k or k in LEROBOT_RESERVED]
+        if bad:
+            raise DatasetError(f"schema {self.name}: feature keys {bad} are LeRobot's own or contain '/'")
+
+    @property
+    def id(self) -> str:
+        return f"{self.name} v{self.version}"
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        return tuple(f.key for f in self.features)
+
+    @property
+    def has_videos(self) -> bool:
+        return any(f.dtype == "video" for f in self.features)
+
+    def __getitem__(self, key: str) -> FeatureSpec:
+        for f in self.features:
+            if f.key == key:
+                return f
+        raise DatasetError(f"schema {self.id} has no feature {key!r}; features: {', '.join(self.keys)}")
+
+    def lerobot_features(self) -> dict[str, dict]:
+        """The `features` argument of `LeRobotDataset.create` (fresh dicts, safe to mutate)."""
+        return {f.key: f.lerobot() for f in self.features}
+
+    def check_frames(self, frames: Mapping[str, np.ndarray], where: str) -> dict[str, np.ndarray]:
+        """Check one episode's per-frame arrays `(T, *shape)` against the schema; return them normalised.
+
+        A shape-(1,) feature may be given as `(T,)`; it comes back as `(T, 1)`. Raises DatasetError
+        naming `where` (e.g. the episode) and the feature on a missing/extra key, a wrong dtype or
+        shape, or arrays of different lengths.
+        """
+        missing = [k for k in self.keys if k not in frames]
+        extra = sorted(set(frames) - set(self.keys))
+        if missing or extra:
+            raise DatasetError(f"{where}: frames do not match schema {self.id}: missing {missing}, unexpected {extra}")
+        out: dict[str, np.ndarray] = {}
+        lengths: dict[str, int] = {}
+        for f in self.features:
+            a = np.asarray(frames[f.key])
+            if f.shape == (1,) and a.ndim == 1:
+                a = a[:, None]
+            expected_dtype = np.dtype("uint8") if f.is_visual else np.dtype(f.dtype)
+            if a.dtype != expected_dtype:
+                raise DatasetError(
+                    f"{where}: feature '{f.key}' has dtype {a.dtype}, schema {self.id} expects {expected_dtype}"
+                )
+            if a.ndim < 1 or tuple(a.shape[1:]) != f.shape:
+                raise DatasetError(
+                    f"{where}: feature '{f.key}' has per-frame shape {tuple(a.shape[1:])}, "
+                    f"schema {self.id} expects {f.shape} (arrays are (T, *shape))"
+                )
+            lengths[f.key] = a.shape[0]
+            out[f.key] = a
+        if len(set(lengths.values())) != 1 or 0 in lengths.values():
+            raise DatasetError(f"{where}: every feature needs the same number of frames (>= 1), got {lengths}")
+        return out
+
+
+# ---------------------------------------------------------------- feature builders
+
+
+def joint_vector(key: str, joints: Sequence[str], prefix: str, unit: str, description: str) -> FeatureSpec:
+    """A (n_joints,) float32 vector whose element names are `<prefix><joint>`."""
+    for j in joints:
+        if "." in j or "/" in j:
+            raise DatasetError(f"{key}: joint name {j!r} must be bare (the schema adds the {prefix!r} prefix)")
+    names = tuple(prefix + j for j in joints)
+    return FeatureSpec(key, "float32", (len(names),), names, unit, f"{description} [{', '.join(names)}]")
+
+
+def tactile_features(fingers: Sequence[str], rows: int, cols: int) -> tuple[FeatureSpec, ...]:
+    """Raw taxels (n_tips, rows, cols, 3), resultants (n_tips, 3) and slip (n_tips,) per fingertip."""
+    n = len(fingers)
+    tips = ", ".join(fingers)
+    return (
+        FeatureSpec(
+            OBS_TACTILE_RAW, "float32", (n, rows, cols, 3), ("finger", "row", "col", "component"), "N",
+            f"tri-axial taxel forces per fingertip ({tips}), rows proximal->distal, in the taxel frame "
+            f"[{', '.join(TAXEL_COMPONENTS)}]",
+        ),
+        FeatureSpec(
+            OBS_TACTILE_FORCE, "float32", (n, 3), ("finger", "axis"), "N",
+            f"resultant force per fingertip ({tips}) in the fingertip frame [{', '.join(TIP_AXES)}]",
+        ),
+        FeatureSpec(
+            OBS_TACTILE_SLIP, "float32", (n,), tuple(fingers), "m/s",
+            f"force-weighted tangential slip speed per fingertip ({tips})",
+        ),
+    )  # fmt: skip
+
+
+def camera_feature(camera: str, height: int, width: int, video: bool = True) -> FeatureSpec:
+    """An RGB camera `observation.images.<camera>`: (H, W, 3) uint8, stored as video or PNG images."""
+    return FeatureSpec(
+        f"observation.images.{camera}", "video" if video else "image", (height, width, 3),
+        ("height", "width", "channels"), "rgb", f"camera '{camera}' RGB image",
+    )  # fmt: skip
+
+
+def source_feature(part: str) -> FeatureSpec:
+    """`provenance.<part>_source`: (1,) int64 `Source` code of who produced this frame's `part` action."""
+    codes = ", ".join(f"{s.value}={s.label}" for s in Source)
+    return FeatureSpec(
+        f"provenance.{part}_source", "int64", (1,), None, "enum", f"source of the {part} action ({codes})"
+    )
+
+
+# ---------------------------------------------------------------- dataset schemas
+
+
+def hand_demos_schema(
+    joints: Sequence[str], fingers: Sequence[str], taxel_grid: tuple[int, int] = (10, 12)
+) -> DatasetSchema:
+    """The `hand_demos` dataset: handheld grasps by the force-adaptive controller and hand teleop.
+
+    joints: the hand's actuated joints in actuator order, bare names (`thumb_rot`, ...); fingers: the
+    tactile fingertips in order; taxel_grid: (rows, cols) of each fingertip pad. For Xhand this is
+    state/effort/action (12,), raw tactile (5, 10, 12, 3), force (5, 3), slip (5,).
+    """
+    return DatasetSchema(
+        name=HAND_DEMOS,
+        version=SCHEMA_VERSION,
+        features=(
+            joint_vector(OBS_STATE, joints, HAND_PREFIX, "rad", "hand joint positions"),
+            joint_vector(OBS_EFFORT, joints, HAND_PREFIX, "N m", "hand actuator efforts"),
+            *tactile_features(fingers, *taxel_grid),
+            joint_vector(ACTION, joints, HAND_PREFIX, "rad", "hand joint position targets"),
+            source_feature("hand"),
+        ),
+    )
+
+
+def hand_demos_schema_for(hand: HandSpec) -> DatasetSchema:
+    """`hand_demos_schema` for a hand model of pipeline/sim/hands (e.g. `hand_spec("xhand")`)."""
+    return hand_demos_schema([a.joint for a in hand.actuators], hand.finger_names, (hand.pad.rows, hand.pad.cols))
