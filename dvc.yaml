@@ -50,6 +50,71 @@ stages:
       - reports/hand_demos/metrics.json:
           cache: false
 
+  tactile_ae:
+    cmd: python -m stages.tactile_ae
+    deps:
+      - data/hand_demos
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_ae_train.py
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/hand_configs.py
+      - stages/tactile_ae.py
+    params:
+      - seed
+      - tactile_ae
+    outs:
+      - models/tactile_ae
+    metrics:
+      - reports/tactile_ae/metrics.json:
+          cache: false
+    plots:
+      - reports/tactile_ae/curve.csv:
+          cache: false
+
+  lstm_hand:
+    cmd: python -m stages.lstm_hand
+    deps:
+      - data/hand_demos
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/lstm_hand_train.py
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/hand_configs.py
+      - stages/lstm_hand.py
+    params:
+      - seed
+      - lstm_hand
+    outs:
+      - models/lstm_hand
+    metrics:
+      - reports/lstm_hand/train_metrics.json:
+          cache: false
+    plots:
+      - reports/lstm_hand/curve.csv:
+          cache: false
+
+  lstm_hand_eval:
+    cmd: python -m stages.lstm_hand_eval
+    deps:
+      - data/objects/catalog.parquet
+      - models/lstm_hand
+      - pipeline/sim
+      - pipeline/control
+      - pipeline/teleop
+      - pipeline/rollout
+      - pipeline/eval
+      - stages/lstm_hand_eval.py
+    params:
+      - seed
+      - sim
+      - hand_demos
+      - lstm_hand_eval
+    metrics:
+      - reports/lstm_hand/metrics.json:
+          cache: false
+    plots:
+      - reports/lstm_hand/success.png:
+          cache: false
+
   bench_sim:
     cmd: python -m benchmarks.sim
     deps:
@@ -72,3 +137,12 @@ stages:
     metrics:
       - reports/bench/policy.json:
           cache: false
+
+# How the curves are drawn by `dvc plots show` / `dvc plots diff`.
+plots:
+  - reports/tactile_ae/curve.csv:
+      x: step
+      y: [train_loss, val_loss]
+  - reports/lstm_hand/curve.csv:
+      x: step
+      y: [train_loss, val_loss]

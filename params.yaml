@@ -57,6 +57,48 @@ hand_demos:
   operator_tremor_m: [0.0005, 0.002]
   operator_tremor_hz: [6.0, 11.0]
 
+tactile_ae:               # convolutional autoencoder, one fingertip (3, 10, 12) -> 128 latent
+  model:
+    latent_dim: 128
+    channels: [16, 32]
+  train:
+    steps: 1000
+    batch_size: 256
+    lr: 0.002
+    warmup_steps: 50
+    final_lr_fraction: 0.05
+    weight_decay: 0.0001
+    empty_fraction: 0.1       # share of each batch that is no-contact maps
+    contact_threshold_n: 0.0001
+    val_fraction: 0.1         # held-out episodes
+    eval_every: 100
+    max_eval_maps: 2048
+    torch_threads: 1
+
+lstm_hand:                # vision-free LSTM over x_t = [q (12), tau (12), forces (15)]
+  episodes: successful    # imitate successful demos only (failed ones stay in the dataset, labelled)
+  model:
+    window: 10
+    hidden_size: 128
+    num_layers: 1
+    head_hidden: 128
+    dropout: 0.0
+  train:
+    epochs: 20
+    batch_size: 256
+    lr: 0.002
+    warmup_steps: 50
+    final_lr_fraction: 0.05
+    weight_decay: 0.0001
+    grad_clip_norm: 1.0
+    val_fraction: 0.1
+    torch_threads: 1
+
+lstm_hand_eval:
+  trials_per_split: 50
+  splits: [hand_train, unseen]
+  workers: 0
+
 bench:
   ticks: 150           # per timing block (5 s of holding at 30 Hz)
   repeats: 5            # blocks, each after a fresh grasp; the JSON reports medians

@@ -17,6 +17,7 @@ from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
 import yaml
 
 from pipeline.errors import ConfigError
+from pipeline.policies.hand_configs import DERIVED, LSTMHandConfig, LSTMHandTrainConfig, TactileAEConfig, TactileAETrainConfig
 
 T = TypeVar("T")
 
@@ -132,6 +133,35 @@ class HandDemosConfig:
 
 
 @dataclass(frozen=True)
+class TactileAEStageConfig:
+    """The `tactile_ae` stage: the fingertip autoencoder (model size and training)."""
+
+    model: TactileAEConfig = field(default_factory=TactileAEConfig)
+    train: TactileAETrainConfig = field(default_factory=TactileAETrainConfig)
+
+
+@dataclass(frozen=True)
+class LSTMHandStageConfig:
+    """The `lstm_hand` stage: the vision-free LSTM hand policy trained by behaviour cloning."""
+
+    episodes: Literal["successful", "all"] = "successful"  # which hand_demos episodes to imitate
+    model: LSTMHandConfig = field(default_factory=LSTMHandConfig)
+    train: LSTMHandTrainConfig = field(default_factory=LSTMHandTrainConfig)
+
+
+@dataclass(frozen=True)
+class LSTMHandEvalConfig:
+    """The `lstm_hand_eval` stage: closed-loop handheld grasps, same trials for every controller."""
+
+    trials_per_split: int = 50
+    splits: tuple[str, ...] = ("hand_train", "unseen")
+    workers: int = 0
+
+    def __post_init__(self) -> None:
+        _check(self.trials_per_split >= 1, "lstm_hand_eval.trials_per_split", "must be >= 1", self.trials_per_split)
+
+
+@dataclass(frozen=True)
 class BenchConfig:
     """The simulation speed benchmark."""
 
@@ -148,6 +178,9 @@ class Params:
     objects: ObjectsConfig = field(default_factory=ObjectsConfig)
     grasp_check: GraspCheckConfig = field(default_factory=GraspCheckConfig)
     hand_demos: HandDemosConfig = field(default_factory=HandDemosConfig)
+    tactile_ae: TactileAEStageConfig = field(default_factory=TactileAEStageConfig)
+    lstm_hand: LSTMHandStageConfig = field(default_factory=LSTMHandStageConfig)
+    lstm_hand_eval: LSTMHandEvalConfig = field(default_factory=LSTMHandEvalConfig)
     bench: BenchConfig = field(default_factory=BenchConfig)
 
 
@@ -233,7 +266,8 @@ def _convert(value: Any, tp: Any, key: str) -> Any:
 
 def _build(cls: type[T], raw: dict[str, Any], prefix: str) -> T:
     hints = get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    # fields marked derived (e.g. a seed the stage derives from the top-level seed) are not params
+    names = [f.name for f in dataclasses.fields(cls) if DERIVED not in f.metadata]  # type: ignore[arg-type]
     where = f"section '{prefix}'" if prefix else "the top level"
     unknown = sorted(set(raw) - set(names))
     if unknown:

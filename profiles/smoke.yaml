@@ -6,6 +6,16 @@ grasp_check:
 hand_demos:
   n_controller: 4
   n_teleop: 6
+tactile_ae:
+  train:
+    steps: 20
+    eval_every: 10
+lstm_hand:
+  episodes: all
+  train:
+    epochs: 2
+lstm_hand_eval:
+  trials_per_split: 2
 bench:
   ticks: 60
   repeats: 2

@@ -31,3 +31,33 @@ def out(path: str) -> Path:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     return p
+
+
+def write_curve(path: str, rows: list[dict]) -> None:
+    """A training curve as CSV for `dvc plots` (columns from the first row)."""
+    import csv
+
+    p = out(path)
+    keys = list(rows[0]) if rows else ["step"]
+    with p.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+
+
+def load_lerobot(root: str, repo_id: str):
+    """A LeRobot dataset of a previous stage, offline, decoded with PyAV."""
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    os.environ.setdefault("HF_DATASETS_OFFLINE", "1")
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    return LeRobotDataset(repo_id, root=root, video_backend="pyav")
+
+
+def episode_rows(root: str) -> list[dict]:
+    """The per-episode metadata rows (source, success, params...) of a dexcopilot dataset."""
+    import json
+
+    from pipeline.data.lerobot_writer import EPISODES_META
+
+    return [json.loads(line) for line in (Path(root) / EPISODES_META).read_text().splitlines() if line.strip()]

@@ -16,7 +16,7 @@ from pipeline.data.lerobot_writer import write_lerobot_dataset
 from pipeline.data.schema import hand_demos_schema_for
 from pipeline.data.validate import validate_dataset
 from pipeline.eval.stats import rate_summary
-from pipeline.rollout.collect import collect
+from pipeline.rollout.collect import code_digest, collect
 from pipeline.rollout.hand_demo import HandDemoSpec, plan_hand_demos, run_hand_demo
 from pipeline.sim.hand import hand_spec
 from pipeline.sim.objects import load_catalog
@@ -47,7 +47,8 @@ def main() -> None:
     specs = plan_hand_demos(params.hand_demos, catalog, params.seed)
     schema = hand_demos_schema_for(hand_spec(params.sim.hand))
     store = EpisodeStore(STAGING, schema)
-    counts = collect(store, specs, partial(run_episode, params.sim), workers(params.hand_demos.workers), "hand demos")
+    salt = code_digest("pipeline/sim", "pipeline/control", "pipeline/teleop", "pipeline/rollout")
+    counts = collect(store, specs, partial(run_episode, params.sim), workers(params.hand_demos.workers), "hand demos", salt)
     write_lerobot_dataset(
         store, DATASET, REPO_ID, schema, fps=int(params.sim.control_hz),
         card_info={"description": __doc__.strip(), "params": {"seed": params.seed, "hand_demos": params.hand_demos.__dict__, "sim": params.sim.__dict__},

@@ -27,7 +27,8 @@ def _copy_repo(dst: Path) -> None:
 @pytest.mark.slow
 def test_dvc_repro_smoke_profile(tmp_path):
     _copy_repo(tmp_path)
-    for stale in ("reports/sim/grasp_check.json", "reports/bench/sim.json", "reports/objects/summary.json"):
+    for stale in ("reports/sim/grasp_check.json", "reports/bench/sim.json", "reports/objects/summary.json",
+                  "reports/hand_demos/metrics.json", "reports/lstm_hand/metrics.json"):
         (tmp_path / stale).unlink(missing_ok=True)
     merged = apply_profile(tmp_path / "params.yaml", "smoke", tmp_path / "profiles")
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(merged, sort_keys=False))
@@ -39,6 +40,12 @@ def test_dvc_repro_smoke_profile(tmp_path):
     assert "Running stage 'grasp_check'" in first.stdout
     report = json.loads((tmp_path / "reports/sim/grasp_check.json").read_text())
     assert report["summary"]["objects"] == 6 and len(report["objects"]) == 6
+    demos = json.loads((tmp_path / "reports/hand_demos/metrics.json").read_text())
+    assert demos["episodes"] == 10 and demos["collection"]["collected"] == 10
+    assert (tmp_path / "data/hand_demos/meta/info.json").is_file() and (tmp_path / "models/tactile_ae/encoder.pt").is_file()
+    lstm = json.loads((tmp_path / "reports/lstm_hand/metrics.json").read_text())
+    assert {"lstm/hand_train", "force_adaptive/unseen", "hand_teleop/unseen"} <= set(lstm["summary"])
+    assert (tmp_path / "reports/lstm_hand/success.png").stat().st_size > 1000
     bench = json.loads((tmp_path / "reports/bench/sim.json").read_text())
     assert bench["results"]["handheld_holding"]["ticks_per_s_tactile_on"] > 0
     second = run(dvc, "repro")

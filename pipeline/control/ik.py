@@ -10,7 +10,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import mink
-import mujoco
 import numpy as np
 
 from pipeline.sim import ur3e_constants as UR

@@ -64,6 +64,9 @@ def _catalog(path: str) -> Catalog:
 def _lstm(checkpoint: str, cls):
     key = ("lstm", checkpoint)
     if key not in _CACHE:
+        import torch
+
+        torch.set_num_threads(1)  # one worker per core; more threads only contend
         _CACHE[key] = cls.load(checkpoint)
     _CACHE[key].reset()
     return _CACHE[key]

@@ -1,40 +1,64 @@
-"""Hand-copilot training data as numpy arrays: the frame features the tactile autoencoder and the LSTM read.
+"""Hand-copilot training data as numpy arrays, and what the tactile autoencoder and LSTM trainers share.
 
 The tactile autoencoder and the vision-free LSTM train on plain arrays (one row per 30 Hz frame, with
 its episode index); `HandFrames.from_lerobot` is the thin adapter from a LeRobot v3 dataset. Splits are
-always by whole episode, so held-out numbers never see a frame of a training episode.
+always by whole episode, so held-out numbers never see a frame of a training episode. Checkpoints of both
+models are one torch file each, tagged with their kind and version.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
+from pipeline.data.schema import ACTION, OBS_EFFORT, OBS_STATE, OBS_TACTILE_FORCE, OBS_TACTILE_RAW
 from pipeline.errors import DatasetError, DexcopilotError
 from pipeline.seeding import rng
 
-# Feature keys of the data contract (ARCHITECTURE.md, "Data contracts"); the tactile ones are spelled as in
+# Feature keys live in the data layer's schema (one home); the latent key is spelled as in
 # pipeline/policies/dexvla/features.py, which this module does not import (it pulls in all of LeRobot).
-OBS_STATE = "observation.state"  # (12,) float32, rad: hand joint positions q^hand
-OBS_EFFORT = "observation.effort"  # (12,) float32, N m: hand joint torques tau^hand
-OBS_TACTILE_RAW = "observation.tactile.raw"  # (5, 10, 12, 3) float32, N: [normal, shear_1, shear_2] per taxel
-OBS_TACTILE_FORCE = "observation.tactile.force"  # (5, 3) float32, N: resultant per fingertip, f^{tac-f}
 OBS_TACTILE_LATENT = "observation.tactile.latent"  # (5, 128) float32: autoencoder latents, f^{tac-s}
-ACTION = "action"  # (12,) float32, rad: hand joint targets
 
 N_HAND_JOINTS = 12
 N_FINGERTIPS = 5
-TAXEL_ROWS = 10  # proximal -> distal
-TAXEL_COLS = 12  # across the pad
+from pipeline.policies.hand_configs import TAXEL_COLS, TAXEL_ROWS  # noqa: E402  (one home for the grid)
 TAXEL_AXES = 3  # normal, shear_1, shear_2
 TAXEL_SHAPE = (N_FINGERTIPS, TAXEL_ROWS, TAXEL_COLS, TAXEL_AXES)
 
 
 class InputShapeError(DexcopilotError, ValueError):
     """An array handed to a hand-copilot model or trainer has the wrong shape; the message names the expected one."""
+
+
+class CheckpointError(DexcopilotError):
+    """A model file is not of the expected kind or version; retrain, or point at the right file."""
+
+
+def write_checkpoint(path: str | Path, kind: str, version: int, payload: dict[str, Any]) -> Path:
+    """torch.save `payload` (tensors and plain values only) tagged with its kind and version; returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save({"format": kind, "version": version, **payload}, path)
+    return path
+
+
+def read_checkpoint(path: str | Path, kind: str, version: int) -> dict[str, Any]:
+    """Load a file written by `write_checkpoint` with weights_only=True; CheckpointError if of another kind/version."""
+    blob = torch.load(Path(path), map_location="cpu", weights_only=True)
+    if not isinstance(blob, dict) or blob.get("format") != kind:
+        raise CheckpointError(
+            f"{path} is not a {kind!r} checkpoint; point at the file its training stage wrote"
+        )
+    if blob.get("version") != version:
+        raise CheckpointError(
+            f"{path}: {kind} checkpoint version {blob.get('version')}; this code reads {version}"
+        )
+    return blob
 
 
 def check_trailing_shape(name: str, shape: Sequence[int], expected: Sequence[int], meaning: str) -> None:
@@ -46,7 +70,7 @@ def check_trailing_shape(name: str, shape: Sequence[int], expected: Sequence[int
         )
 
 
-_FIELD_KEYS = {
+_FIELD_KEYS = {  # HandFrames field -> dataset key
     "state": OBS_STATE,
     "effort": OBS_EFFORT,
     "tactile_raw": OBS_TACTILE_RAW,
@@ -80,7 +104,9 @@ class HandFrames:
     def __post_init__(self) -> None:
         ep = np.asarray(self.episode_index)
         if ep.ndim != 1:
-            raise InputShapeError(f"episode_index has shape {ep.shape}; expected (N,) episode ids, one per frame")
+            raise InputShapeError(
+                f"episode_index has shape {ep.shape}; expected (N,) episode ids, one per frame"
+            )
         object.__setattr__(self, "episode_index", ep.astype(np.int64))
         for name, expected in _FIELD_SHAPES.items():
             value = getattr(self, name)
@@ -94,9 +120,11 @@ class HandFrames:
                 )
             object.__setattr__(self, name, value)
         # An episode id that reappears after another episode means frames are out of order.
-        starts = np.flatnonzero(np.diff(ep)) + 1
-        if len(np.unique(ep[np.r_[0, starts]] if len(ep) else ep)) != len(starts) + (len(ep) > 0):
-            raise DatasetError("HandFrames: frames of one episode must be contiguous; sort by episode and frame")
+        firsts = ep[np.r_[0, np.flatnonzero(np.diff(ep)) + 1]] if len(ep) else ep
+        if len(np.unique(firsts)) != len(firsts):
+            raise DatasetError(
+                "HandFrames: frames of one episode must be contiguous; sort by episode and frame"
+            )
 
     def __len__(self) -> int:
         return len(self.episode_index)
@@ -110,7 +138,9 @@ class HandFrames:
         """Raise DatasetError naming the dataset keys a trainer needs that these frames lack."""
         missing = [_FIELD_KEYS[n] for n in names if getattr(self, n) is None]
         if missing:
-            raise DatasetError(f"hand frames lack {missing}; build them from a dataset that records these features")
+            raise DatasetError(
+                f"hand frames lack {missing}; build them from a dataset that records these features"
+            )
 
     def select(self, mask: np.ndarray) -> HandFrames:
         """The frames where the (N,) boolean `mask` is true (whole episodes keep their order)."""
@@ -145,11 +175,13 @@ class HandFrames:
 
 
 def split_by_episode(
-    episode_index: np.ndarray, val_fraction: float, seed: int, stream: str
+    episode_index: np.ndarray, val_fraction: float, seed: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Hold out round(val_fraction * E) whole episodes (at least one), drawn from the named seed stream.
+    """Hold out round(val_fraction * E) whole episodes (at least one), drawn from the seed.
 
     episode_index: (N,) -> (train_mask, val_mask), both (N,) bool. val_fraction 0 gives an empty val set.
+    The tactile autoencoder and the LSTM draw from the same stream, so with the same seed and fraction
+    they hold out the same episodes of a dataset.
     """
     episodes = np.unique(episode_index)
     if not 0.0 <= val_fraction < 1.0:
@@ -159,6 +191,14 @@ def split_by_episode(
         raise DatasetError(
             f"val_fraction={val_fraction} of {len(episodes)} episodes leaves none to train on; record more episodes"
         )
-    val = rng(seed, stream, "val_episodes").choice(episodes, size=n_val, replace=False)
+    val = rng(seed, "hand_copilot", "val_episodes").choice(episodes, size=n_val, replace=False)
     val_mask = np.isin(episode_index, val)
     return ~val_mask, val_mask
+
+
+def warmup_cosine(step: int, total_steps: int, warmup_steps: int, final_fraction: float) -> float:
+    """Learning-rate factor: linear warmup over warmup_steps, then cosine decay to final_fraction at total_steps."""
+    if step < warmup_steps:
+        return (step + 1) / warmup_steps
+    progress = min(1.0, (step - warmup_steps) / max(1, total_steps - warmup_steps))
+    return float(final_fraction + (1 - final_fraction) * 0.5 * (1 + np.cos(np.pi * progress)))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from pathlib import Path
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from multiprocessing import get_context
@@ -14,10 +15,22 @@ from tqdm import tqdm
 from pipeline.data.episodes import EpisodeMeta, EpisodeStore, json_default
 
 
-def fingerprint(spec: Any) -> str:
-    """A short stable hash of an episode's spec: a staged episode is reused only if it matches."""
+def fingerprint(spec: Any, salt: str = "") -> str:
+    """A short stable hash of an episode's spec (and `salt`, e.g. the code that runs it): a staged
+    episode is reused only if it matches."""
     text = json.dumps(spec, default=json_default, sort_keys=True) if not hasattr(spec, "__dataclass_fields__") else repr(spec)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    return hashlib.sha256((salt + text).encode()).hexdigest()[:16]
+
+
+def code_digest(*packages: str) -> str:
+    """Hash of the Python sources under `packages` (paths): staged episodes recorded by other code
+    are not reused, so the same params and code always give the same dataset."""
+    h = hashlib.sha256()
+    for package in packages:
+        for path in sorted(Path(package).rglob("*.py")):
+            h.update(str(path).encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def collect(
@@ -26,6 +39,7 @@ def collect(
     worker: Callable[[Any], tuple[EpisodeMeta, dict]],
     workers: int,
     desc: str,
+    salt: str = "",
 ) -> dict[str, int]:
     """Run `worker(spec)` for every spec not already staged with the same fingerprint; stage each
     result as soon as it finishes, so an interrupted run keeps its finished episodes and resumes.
@@ -34,7 +48,7 @@ def collect(
     function (it runs in spawned processes). Staged episodes outside the plan are removed.
     """
     store.clean_partial()
-    wanted = {s.index: fingerprint(s) for s in specs}
+    wanted = {s.index: fingerprint(s, salt) for s in specs}
     reused = 0
     for index in store.done_indices():
         if wanted.get(index) == store.meta(index).params.get("spec_fingerprint"):

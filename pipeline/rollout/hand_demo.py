@@ -77,7 +77,7 @@ def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, controll
             speed = float(np.abs(obs["hand_qpos"] - prev_q).max()) / env.dt
             prev_q = obs["hand_qpos"].copy()
             recording = operator.phase != "approach"
-            closed = recording and controller.t > 0.3 and speed < CLOSED_SPEED
+            closed = recording and len(rows) * env.dt > 0.3 and speed < CLOSED_SPEED
             base = operator.step(hand_closed=closed)
             if operator.phase == "approach":
                 action = idle
@@ -108,7 +108,7 @@ def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, controll
 def act_on(controller, obs: dict) -> np.ndarray:
     """One hand action from any hand controller: those that take the LSTM's inputs (q, tau,
     resultant forces) declare `inputs = "proprio_force"`; the others read q and raw tactile."""
-    if getattr(controller, "inputs", "") == "proprio_force":
+    if getattr(controller, "inputs", "") == "proprio_force":  # e.g. LSTMHandController
         return controller.act(obs["hand_qpos"], obs["hand_effort"], obs["tactile_force"])
     return controller.act(obs["hand_qpos"], obs["tactile_raw"])
 

@@ -172,7 +172,7 @@ class DexEnv(gym.Env):
         return joint_range(self.hand, joint.removeprefix("hand/"))
 
     def _observe(self) -> dict[str, np.ndarray]:
-        m, d = self.model, self.data
+        d = self.data
         obs: dict[str, np.ndarray] = {
             "hand_qpos": d.qpos[self._hand_qadr].astype(np.float32),
             "hand_effort": d.actuator_force[self._hand_act].astype(np.float32),

@@ -1,5 +1,4 @@
 import mujoco
-import numpy as np
 import pytest
 
 from pipeline.errors import UnknownNameError

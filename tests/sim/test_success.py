@@ -1,7 +1,6 @@
 """Success signals: placed needs the object lifted, then at rest inside the region, hand away."""
 
 import mujoco
-import numpy as np
 
 from pipeline.sim.env import DexEnv, EnvOptions
 
