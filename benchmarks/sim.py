@@ -51,10 +51,26 @@ def _ticks_per_s(env: DexEnv, action: dict, ticks: int) -> float:
     return ticks / (time.perf_counter() - t0)
 
 
+def machine_probe_us() -> float:
+    """Median time of a tiny numpy matmul on this core (us): the host's speed varies, so every
+    report carries this probe (2.1 us on an unloaded machine of this kind, 3.5 us on a slow spell)."""
+    import numpy as np
+
+    a = np.zeros((3, 3))
+    runs = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(20000):
+            a @ a
+        runs.append((time.perf_counter() - t0) / 20000 * 1e6)
+    return round(statistics.median(runs), 3)
+
+
 def main() -> None:
     params = load_params(sys.argv[1] if len(sys.argv) > 1 else "params.yaml")
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     catalog = load_catalog(CATALOG)
+    probe_before = machine_probe_us()
     held = [o["name"] for o in json.loads(GRASP_REPORT.read_text())["objects"] if o["held"]]
     name = next((n for n in held if _held_by_arm(replace(params.sim, render=False), catalog, n)), None)
     if name is None:
@@ -96,6 +112,8 @@ def main() -> None:
             "ticks": ticks,
             "repeats": repeats,
             "statistic": "median over repeats",
+            "machine_probe_us_before": probe_before,
+            "machine_probe_us_after": machine_probe_us(),
         },
     }
     OUT.parent.mkdir(parents=True, exist_ok=True)

@@ -121,7 +121,4 @@ def _add_table(spec: mujoco.MjSpec, layout: WorldLayout) -> None:
         pos=[WORKSPACE_CENTER[0] - 0.05, 0.0, -TABLE_HALF[2] - 0.0005], rgba=[0.62, 0.5, 0.38, 1],
         contype=0, conaffinity=0,
     )
-    spec.worldbody.add_geom(
-        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2, 2, 0.1], pos=[0, 0, -0.75],
-        rgba=[0.3, 0.32, 0.35, 1], contype=0, conaffinity=0,
-    )
+
