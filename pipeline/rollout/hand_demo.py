@@ -15,10 +15,9 @@ from pipeline.config import HandDemosConfig, SimConfig, replace
 from pipeline.control.force_adaptive import ForceAdaptiveController, ForceAdaptiveParams
 from pipeline.data.schema import HAND_SOURCE, Source
 from pipeline.seeding import derive_seed, rng
-from pipeline.sim.env import DexEnv, EnvOptions
+from pipeline.sim.env import DexEnv, EnvOptions, object_in_hand
 from pipeline.sim.grasp_planner import top_down_pregrasp
 from pipeline.sim.objects import Catalog
-from pipeline.sim.physics import matrix_from_quat
 from pipeline.teleop.hand_teleop import HandTeleoperator, HandTeleopParams
 from pipeline.teleop.handheld_operator import HandheldOperator, HandheldOperatorParams
 
@@ -87,7 +86,7 @@ def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, controll
                 action = act_on(controller, obs)
                 rows.append(_frame(obs, action, source_code))
             if operator.phase == "hold":
-                hold_in_hand.append(_in_hand(obs))
+                hold_in_hand.append(object_in_hand(obs))
                 hold_force.append(float(obs["tactile_raw"][..., 0].sum()))
             obs, _, _, _, info = env.step({"base": base, "hand": action})
         s = info["success"]
@@ -111,11 +110,6 @@ def act_on(controller, obs: dict) -> np.ndarray:
     if getattr(controller, "inputs", "") == "proprio_force":  # e.g. LSTMHandController
         return controller.act(obs["hand_qpos"], obs["hand_effort"], obs["tactile_force"])
     return controller.act(obs["hand_qpos"], obs["tactile_raw"])
-
-
-def _in_hand(obs: dict) -> np.ndarray:
-    R = matrix_from_quat(obs["ee_pose"][3:].astype(float))
-    return R.T @ (obs["object_pose"][:3].astype(float) - obs["ee_pose"][:3].astype(float))
 
 
 def _frame(obs: dict, action: np.ndarray, source: int) -> dict[str, np.ndarray]:

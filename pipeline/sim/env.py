@@ -24,6 +24,7 @@ from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.hand import BASE_BODY, hand_spec, joint_range
 from pipeline.sim.hand import names as hand_names
 from pipeline.sim.objects import Catalog
+from pipeline.sim.physics import matrix_from_quat
 from pipeline.sim.scenes import SCENE_OBJECT_COUNT, SCENES, SceneLayout, make_scene
 from pipeline.sim.success import SuccessTracker
 from pipeline.sim.tactile import TactileSensor
@@ -45,6 +46,12 @@ class EnvOptions:
     n_objects: int = 1
     occlusion: tuple[float, float] | None = None  # images blacked out for t in [start, end) s
     max_time_s: float = 20.0
+
+
+def object_in_hand(obs: dict[str, np.ndarray]) -> np.ndarray:
+    """(3,) target object position in the hand base frame, m (from `object_pose` and `ee_pose`)."""
+    R = matrix_from_quat(obs["ee_pose"][3:].astype(float))
+    return R.T @ (obs["object_pose"][:3].astype(float) - obs["ee_pose"][:3].astype(float))
 
 
 class DexEnv(gym.Env):

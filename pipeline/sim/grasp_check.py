@@ -14,10 +14,10 @@ from tqdm import tqdm
 
 from pipeline.config import GraspCheckConfig, SimConfig, replace
 from pipeline.seeding import derive_seed
-from pipeline.sim.env import DexEnv, EnvOptions
+from pipeline.sim.env import DexEnv, EnvOptions, object_in_hand
 from pipeline.sim.grasp_planner import closing_synergy, top_down_pregrasp
 from pipeline.sim.objects import Catalog, load_catalog
-from pipeline.sim.physics import matrix_from_quat
+from pipeline.teleop.motion import minimum_jerk
 from pipeline.sim.world import ARM_BASE_POS
 
 APPROACH_M = 0.08
@@ -39,8 +39,7 @@ class GraspResult:
 
 
 def _interp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
-    s = 10 * t**3 - 15 * t**4 + 6 * t**5  # minimum-jerk profile
-    return a + (b - a) * s
+    return a + (b - a) * minimum_jerk(t)
 
 
 class _PoseDriver:
@@ -126,10 +125,10 @@ def scripted_grasp(
     n = int(LIFT_S * hz)
     for k in range(n):
         obs = tick(_interp(pregrasp, lifted, (k + 1) / n), 1.0)
-    rel0 = _in_hand(obs)
+    rel0 = object_in_hand(obs)
     for _ in range(int(cfg.hold_s * hz)):
         obs = tick(lifted, 1.0)
-    rel1 = _in_hand(obs)
+    rel1 = object_in_hand(obs)
     lift = float(obs["object_pose"][2]) - start_z
     grasped = bool(obs["_info"]["success"]["grasped"])
     return GraspResult(
@@ -137,11 +136,6 @@ def scripted_grasp(
         slip_mm=round(1000 * float(np.linalg.norm(rel1 - rel0)), 3), peak_tip_force_n=round(peak, 3),
         split=str(row.split), family=str(row.family),
     )  # fmt: skip
-
-
-def _in_hand(obs: dict) -> np.ndarray:
-    R = matrix_from_quat(obs["ee_pose"][3:].astype(float))
-    return R.T @ (obs["object_pose"][:3].astype(float) - obs["ee_pose"][:3].astype(float))
 
 
 def _worker(args: tuple) -> GraspResult:
