@@ -34,3 +34,21 @@ def test_unreachable_target_stays_finite_and_within_limits():
     assert np.all(np.isfinite(q)) and np.all(np.abs(q) <= UR.JOINT_LIMIT + 1e-6)
     err_far, _ = ik.error(q, far)
     assert err_far > 0.5  # it gets as close as the arm allows, without blowing up
+
+
+def test_workspace_solutions_keep_the_wrist_above_the_hand():
+    """From the ready pose the posture task keeps the IK in the wrist-up branch, so top-down grasps
+    never drag the wrist links through the objects on the table."""
+    import mujoco
+
+    ik = ArmIK("xhand", 1 / 90)
+    d = mujoco.MjData(ik.model)
+    for pos, finger in [((0.05, 0.0, 0.08), (1, 0, 0)), ((-0.03, -0.12, 0.07), (1, -0.5, 0)), ((0.12, 0.14, 0.09), (0.4, 1, 0))]:
+        q = np.array(UR.HOME_Q)
+        for _ in range(270):
+            q = ik.solve(q, _target(pos, finger))
+        assert ik.error(q, _target(pos, finger))[0] < 2e-3
+        d.qpos[ik._arm_qadr] = q
+        mujoco.mj_kinematics(ik.model, d)
+        z = {i: d.xpos[ik.model.body(f"ur3e/link{i}").id][2] for i in (4, 6)}
+        assert z[4] > z[6] + 0.05, (pos, z)

@@ -3,7 +3,8 @@
 Modes: `handheld` (the hand on a free-floating base that follows a 6-DoF pose target, the paper's
 handheld grasp setup) and `arm` (the hand on the UR3e at the table). Scenes come from the scene
 registry (pipeline/sim/scenes.py). Actions are dicts: `hand` (n_hand,) joint targets in rad, plus
-`arm` (6,) joint targets in rad (arm mode, rate-limited to the UR3e joint speeds) or `base` (7,)
+`arm` (6,) joint targets in rad (arm mode, rate-limited to the UR3e joint speeds; a (k, 6) stream
+of k targets spreads them evenly over the tick, as a 90 Hz teleop loop sends them) or `base` (7,)
 hand pose target [x, y, z, qw, qx, qy, qz] in the world (handheld mode). Missing keys hold the
 previous target.
 """
@@ -107,19 +108,27 @@ class DexEnv(gym.Env):
         if "hand" in action:
             self._hand_target = np.clip(np.asarray(action["hand"], dtype=float), self.action_space["hand"].low, self.action_space["hand"].high)
             d.ctrl[self._hand_act] = self._hand_target
+        arm_stream = np.zeros((1, 0))
         if "arm" in action:
-            want = np.asarray(action["arm"], dtype=float)
-            step = np.clip(want - self._arm_target, -self._arm_rate, self._arm_rate)
-            self._arm_target = self._arm_target + step
-            d.ctrl[self._arm_act] = self._arm_target
+            arm_stream = np.atleast_2d(np.asarray(action["arm"], dtype=float))
+            if arm_stream.ndim != 2 or arm_stream.shape[1] != 6:
+                raise ValueError(f"action 'arm' must be (6,) or (k, 6) joint targets, got shape {np.shape(action['arm'])}")
         if "base" in action:
             if self.options.mode != "handheld":
                 raise KeyError("action key 'base' is for handheld mode; in arm mode send 'arm' joint targets")
             pose = np.asarray(action["base"], dtype=float)
             d.mocap_pos[self._mocap] = pose[:3]
             d.mocap_quat[self._mocap] = pose[3:] / np.linalg.norm(pose[3:])
-        for _ in range(self.sim.substeps):
-            mujoco.mj_step(m, d)
+        # a (k, 6) arm stream (e.g. a 90 Hz teleop command stream inside this 30 Hz tick) is applied
+        # in k even groups of physics substeps, each target rate-limited to the UR3e joint speeds
+        groups = np.array_split(np.arange(self.sim.substeps), len(arm_stream))
+        for want, group in zip(arm_stream, groups):
+            if want.size:
+                rate = self._arm_rate * len(group) / self.sim.substeps
+                self._arm_target = self._arm_target + np.clip(want - self._arm_target, -rate, rate)
+                d.ctrl[self._arm_act] = self._arm_target
+            for _ in group:
+                mujoco.mj_step(m, d)
         self.time += self.dt
         obs = self._observe()
         info = self._info()

@@ -61,5 +61,5 @@ class SuccessTracker:
             pos = data.xpos[self.object_body]
             inside = abs(pos[0] - x) <= h and abs(pos[1] - y) <= h
             speed = float(np.linalg.norm(data.cvel[self.object_body][3:]))
-            s.placed = inside and not hand and speed < AT_REST_SPEED and s.ever_lifted and s.lift_m < 0.02
+            s.placed = bool(inside and not hand and speed < AT_REST_SPEED and s.ever_lifted and s.lift_m < 0.02)
         return s

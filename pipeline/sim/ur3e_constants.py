@@ -23,8 +23,10 @@ SERVO_KV = (80.0, 80.0, 50.0, 12.0, 12.0, 8.0)
 JOINT_ARMATURE = 0.05
 JOINT_DAMPING = 1.0
 
-# A folded, table-clearing start: hand in front of the base, pointing down.
-HOME_Q = (0.0, -1.9, 1.9, -1.571, -1.571, 0.0)
+# The ready pose: hand palm down 22 cm above the workspace centre, fingers pointing away from the
+# base, wrist links above the flange ("wrist up"), so top-down grasps never drag the wrist through
+# the objects. It is also the IK's posture target, which keeps solutions in this branch.
+HOME_Q = (-0.491, -1.366, 1.776, -0.41, 1.08, 1.571)
 
 PREFIX = "ur3e/"
 BASE_BODY = PREFIX + "base"

@@ -107,6 +107,13 @@ def build_spec(layout: WorldLayout, timestep: float, image_size: tuple[int, int]
     return spec
 
 
+# The table shares the objects' contact priority (1), so MuJoCo mixes object-table contacts by taking
+# the larger of each: the object's own sliding friction (the table's is below every catalog value),
+# condim 6 and the table's rolling resistance. Without rolling resistance a released ball or a
+# tipped bottle rolls on forever. [sliding, torsional, rolling (m): ~3 % of a 7 cm ball's radius]
+TABLE_FRICTION = (0.3, 0.01, 0.002)
+
+
 def _add_table(spec: mujoco.MjSpec, layout: WorldLayout) -> None:
     spec.worldbody.add_light(name="key", pos=[0.3, 0.2, 1.5], dir=[-0.2, -0.1, -1], diffuse=[0.6, 0.6, 0.6], castshadow=False)
     # The table top collides as a plane (analytic contacts with every primitive, much cheaper than
@@ -114,7 +121,7 @@ def _add_table(spec: mujoco.MjSpec, layout: WorldLayout) -> None:
     spec.worldbody.add_geom(
         name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[TABLE_HALF[0], TABLE_HALF[1], 0.05],
         pos=[WORKSPACE_CENTER[0] - 0.05, 0.0, 0.0], rgba=[0.62, 0.5, 0.38, 1],
-        condim=4, friction=[0.8, 0.01, 0.0001], solref=CONTACT_SOLREF, solimp=CONTACT_SOLIMP, **WORLD_COLLISION,
+        condim=6, friction=list(TABLE_FRICTION), priority=1, solref=CONTACT_SOLREF, solimp=CONTACT_SOLIMP, **WORLD_COLLISION,
     )
     spec.worldbody.add_geom(
         name="table_body", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(TABLE_HALF),

@@ -83,3 +83,24 @@ def test_clear_errors(catalog, sim):
         env.reset(seed=0, options={"objects": ["unicorn"]})
     with pytest.raises(UnknownNameError, match="unknown placement"):
         DexEnv(sim, catalog, EnvOptions(placement="upside")).reset(seed=0)
+
+
+def test_a_90hz_arm_command_stream_is_applied_across_the_tick(sim, catalog):
+    from pipeline.sim import ur3e_constants as UR
+
+    env = DexEnv(sim, catalog, EnvOptions(mode="arm"))
+    try:
+        obs, _ = env.reset(seed=0)
+        q0 = obs["arm_target"].astype(float)
+        stream = np.stack([q0 + 0.01 * (k + 1) for k in range(3)])
+        obs, *_ = env.step({"arm": stream})
+        assert np.allclose(obs["arm_target"], stream[-1], atol=1e-6)  # the last target of the tick stands
+        too_far = np.stack([q0 + 5.0] * 3)
+        before = obs["arm_target"].astype(float)
+        obs, *_ = env.step({"arm": too_far})
+        step = np.abs(obs["arm_target"] - before)
+        assert np.all(step <= np.array(UR.JOINT_SPEED_LIMIT) / sim.control_hz + 1e-5)  # still speed-limited
+        with pytest.raises(ValueError, match="arm"):
+            env.step({"arm": np.zeros((3, 5))})
+    finally:
+        env.close()
