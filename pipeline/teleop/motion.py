@@ -23,3 +23,16 @@ class Tremor:
     def __call__(self, t: float) -> np.ndarray:
         waves = np.sin(2 * np.pi * self.freqs[:, None] * t + self.phases)  # (n, 3)
         return self.amplitude * (self.weights[:, None] * waves).sum(axis=0)
+
+
+def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
+    """(4,) unit quaternion [w, x, y, z] a fraction `s` of the way from q0 to q1 along the shorter arc."""
+    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+    dot = float(q0 @ q1)
+    if dot < 0:
+        q1, dot = -q1, -dot
+    if dot > 0.9995:  # nearly equal: linear blend is exact enough and avoids dividing by sin(0)
+        q = q0 + s * (q1 - q0)
+        return q / np.linalg.norm(q)
+    theta = np.arccos(dot)
+    return (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(theta)
