@@ -9,12 +9,17 @@ schema).put(EpisodeMeta(...), frames)` for every index not in `done_indices()`; 
 from pipeline.data.episodes import Episode, EpisodeMeta, EpisodeStore
 from pipeline.data.lerobot_writer import code_version, write_lerobot_dataset
 from pipeline.data.schema import (
+    ARM_HAND,
+    ARM_SOURCE,
     HAND_DEMOS,
     HAND_SOURCE,
+    INTERVENTION,
     SCHEMA_VERSION,
     DatasetSchema,
     FeatureSpec,
     Source,
+    arm_hand_schema,
+    arm_hand_schema_for,
     camera_feature,
     hand_demos_schema,
     hand_demos_schema_for,
@@ -25,6 +30,11 @@ from pipeline.data.schema import (
 from pipeline.data.validate import validate_dataset
 
 __all__ = [
+    "ARM_HAND",
+    "ARM_SOURCE",
+    "INTERVENTION",
+    "arm_hand_schema",
+    "arm_hand_schema_for",
     "HAND_DEMOS",
     "HAND_SOURCE",
     "SCHEMA_VERSION",

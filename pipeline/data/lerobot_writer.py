@@ -66,7 +66,7 @@ def write_lerobot_dataset(
     try:
         ds = LeRobotDataset.create(
             repo_id, fps=fps, features=schema.lerobot_features(), root=staging,
-            use_videos=schema.has_videos, video_backend="pyav",
+            use_videos=schema.has_videos, video_backend="pyav", streaming_encoding=schema.has_videos,
         )  # fmt: skip
         with _quiet_datasets(), _skip_image_embedding(schema):
             bar = tqdm(indices, desc=f"writing {repo_id}", unit="episode", disable=not progress)
@@ -132,7 +132,8 @@ def _quiet_datasets() -> Iterator[None]:
 
 @contextlib.contextmanager
 def _skip_image_embedding(schema: DatasetSchema) -> Iterator[None]:
-    """Skip LeRobot's per-row image embedding pass when there are no images to embed.
+    """Skip LeRobot's per-row image embedding pass when there are no images to embed (videos live in
+    their own files, so only `image` features need it).
 
     `DatasetWriter._save_episode_data` maps `embed_table_storage` over every row of every episode;
     without image columns it returns the table unchanged, yet it takes ~75% of the write time with
@@ -140,7 +141,7 @@ def _skip_image_embedding(schema: DatasetSchema) -> Iterator[None]:
     """
     from lerobot.datasets import dataset_writer
 
-    if any(f.is_visual for f in schema.features) or not hasattr(dataset_writer, "embed_images"):
+    if any(f.dtype == "image" for f in schema.features) or not hasattr(dataset_writer, "embed_images"):
         yield
         return
     original = dataset_writer.embed_images

@@ -28,8 +28,10 @@ if TYPE_CHECKING:
 # Bump when a feature of any schema below changes (key, dtype, shape, names, unit or meaning).
 SCHEMA_VERSION = 1
 HAND_DEMOS = "hand_demos"
+ARM_HAND = "arm_hand"
 
 HAND_PREFIX = "hand."
+ARM_PREFIX = "arm."
 OBS_STATE = "observation.state"
 OBS_EFFORT = "observation.effort"
 OBS_TACTILE_RAW = "observation.tactile.raw"
@@ -37,6 +39,8 @@ OBS_TACTILE_FORCE = "observation.tactile.force"
 OBS_TACTILE_SLIP = "observation.tactile.slip"
 ACTION = "action"
 HAND_SOURCE = "provenance.hand_source"
+ARM_SOURCE = "provenance.arm_source"
+INTERVENTION = "provenance.intervention"
 # LeRobot fills these itself (add_frame / save_episode); a schema may not declare them.
 LEROBOT_RESERVED = ("task", "timestamp", "frame_index", "episode_index", "index", "task_index")
 TAXEL_COMPONENTS = ("normal", "shear_1", "shear_2")  # taxel frame; shear_1 runs proximal -> distal
@@ -209,6 +213,11 @@ def source_feature(part: str) -> FeatureSpec:
     )
 
 
+def intervention_feature() -> FeatureSpec:
+    """`provenance.intervention`: (1,) int64, 1 where the operator has taken over from a policy."""
+    return FeatureSpec(INTERVENTION, "int64", (1,), None, "flag", "1 if the operator intervened at this frame, else 0")
+
+
 # ---------------------------------------------------------------- dataset schemas
 
 
@@ -237,3 +246,44 @@ def hand_demos_schema(
 def hand_demos_schema_for(hand: HandSpec) -> DatasetSchema:
     """`hand_demos_schema` for a hand model of pipeline/sim/hands (e.g. `hand_spec("xhand")`)."""
     return hand_demos_schema([a.joint for a in hand.actuators], hand.finger_names, (hand.pad.rows, hand.pad.cols))
+
+
+def arm_hand_schema(
+    arm_joints: Sequence[str], hand_joints: Sequence[str], fingers: Sequence[str], cameras: Sequence[str],
+    image_hw: tuple[int, int], taxel_grid: tuple[int, int] = (10, 12), video: bool = True,
+) -> DatasetSchema:
+    """The arm-hand datasets (shared autonomy, full teleoperation, policy rollouts, corrections).
+
+    observation.state and action are [arm (6) | hand (n)] joint positions / targets with names
+    `arm.<joint>` and `hand.<joint>` (the VLA's Arm-Hand Feature Enhancement splits on them); images
+    come from every camera; provenance says who commanded the arm and the hand at each frame.
+    The action of frame t is the command issued at t (never a later one).
+    """
+    for j in (*arm_joints, *hand_joints):
+        if "." in j or "/" in j:
+            raise DatasetError(f"arm_hand schema: joint name {j!r} must be bare (the schema adds arm./hand.)")
+    names = tuple(ARM_PREFIX + j for j in arm_joints) + tuple(HAND_PREFIX + j for j in hand_joints)
+    listed = ", ".join(names)
+    return DatasetSchema(
+        name=ARM_HAND,
+        version=SCHEMA_VERSION,
+        features=(
+            FeatureSpec(OBS_STATE, "float32", (len(names),), names, "rad", f"arm and hand joint positions [{listed}]"),
+            joint_vector(OBS_EFFORT, hand_joints, HAND_PREFIX, "N m", "hand actuator efforts"),
+            *tactile_features(fingers, *taxel_grid),
+            *(camera_feature(c, *image_hw, video=video) for c in cameras),
+            FeatureSpec(ACTION, "float32", (len(names),), names, "rad", f"arm and hand joint position targets [{listed}]"),
+            source_feature("arm"),
+            source_feature("hand"),
+            intervention_feature(),
+        ),
+    )
+
+
+def arm_hand_schema_for(hand: HandSpec, cameras: Sequence[str], image_hw: tuple[int, int], video: bool = True) -> DatasetSchema:
+    """`arm_hand_schema` for the UR3e and a hand model of pipeline/sim/hands."""
+    from pipeline.sim.ur3e_constants import JOINTS
+
+    return arm_hand_schema(
+        JOINTS, [a.joint for a in hand.actuators], hand.finger_names, cameras, image_hw, (hand.pad.rows, hand.pad.cols), video
+    )
