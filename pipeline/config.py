@@ -17,6 +17,7 @@ from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
 import yaml
 
 from pipeline.errors import ConfigError
+from pipeline.teleop.workload import OperatorTimeModel
 from pipeline.policies.hand_configs import DERIVED, LSTMHandConfig, LSTMHandTrainConfig, TactileAEConfig, TactileAETrainConfig
 
 T = TypeVar("T")
@@ -162,6 +163,71 @@ class LSTMHandEvalConfig:
 
 
 @dataclass(frozen=True)
+class TeleopConfig:
+    """The teleop stack (pipeline/teleop): mapping limits and the live pose endpoint. The input rate
+    is the paper's 90 Hz (`pipeline.teleop.messages.VR_RATE_HZ`), recording the sim's 30 Hz."""
+
+    workspace_lo: tuple[float, float, float] = (-0.20, -0.30, 0.02)  # m, world box the hand target stays in
+    workspace_hi: tuple[float, float, float] = (0.30, 0.30, 0.45)
+    max_speed_m_s: float = 0.5  # end-effector translation speed limit
+    max_angular_speed_rad_s: float = 2.0
+    stale_s: float = 0.1  # watchdog: a live stream older than this holds the arm
+    port: int = 9870  # UDP port of the live endpoint (localhost)
+
+    def __post_init__(self) -> None:
+        _check(all(lo < hi for lo, hi in zip(self.workspace_lo, self.workspace_hi)), "teleop.workspace_lo/hi", "must have lo < hi per axis", (self.workspace_lo, self.workspace_hi))
+        _check(self.max_speed_m_s > 0 and self.max_angular_speed_rad_s > 0, "teleop.max_speed_m_s/max_angular_speed_rad_s", "must be > 0", (self.max_speed_m_s, self.max_angular_speed_rad_s))
+        _check(self.stale_s > 0, "teleop.stale_s", "must be > 0", self.stale_s)
+        _check(0 <= self.port < 65536, "teleop.port", "must be a UDP port (0..65535)", self.port)
+
+    def limits(self):  # -> pipeline.teleop.mapping.MappingLimits
+        from pipeline.teleop.mapping import MappingLimits
+
+        return MappingLimits(self.workspace_lo, self.workspace_hi, self.max_speed_m_s, self.max_angular_speed_rad_s)
+
+
+@dataclass(frozen=True)
+class TeleopDemoConfig:
+    """The `teleop_demo` stage: the simulated VR operator picks and places every object of `split`
+    `repeats` times per variant (shared autonomy with the force-adaptive copilot; full teleoperation).
+
+    Operator ranges are [low, high], sampled per session from the project seed. The copilot's
+    force-adaptive parameters and the full-teleop hand operator are drawn from the `hand_demos`
+    controller and teleop ranges: the same populations as the hand demonstrations.
+    """
+
+    split: str = "arm_train"
+    max_objects: int = 0  # 0 = every object of the split (the smoke profile takes a few)
+    repeats: int = 3  # sessions per object and variant
+    variants: tuple[str, ...] = ("shared", "full")
+    max_time_s: float = 30.0  # a session that runs longer is cut and counts as a failure
+    render: bool = True  # record the three cameras (MCAP and dataset)
+    workers: int = 0  # 0 = one per core
+    operator_hours: float = 1.0  # length of the modelled collection session (trajectories/hour/person)
+    operator_reaction_delay_s: Range = (0.2, 0.45)
+    operator_mean_speed_m_s: Range = (0.12, 0.25)
+    operator_overshoot: Range = (0.0, 0.1)
+    operator_position_error_m: Range = (-0.008, 0.008)
+    operator_misjudge_prob: float = 0.15  # chance of a large misjudgement of the first pre-grasp
+    operator_misjudge_m: Range = (0.02, 0.04)
+    operator_tremor_m: Range = (0.0005, 0.002)
+    operator_tremor_hz: Range = (6.0, 11.0)
+
+    def __post_init__(self) -> None:
+        _check(self.repeats >= 1, "teleop_demo.repeats", "must be >= 1", self.repeats)
+        _check(set(self.variants) <= {"shared", "full"} and len(self.variants) >= 1, "teleop_demo.variants", "must list shared and/or full", self.variants)
+        _check(0 <= self.operator_misjudge_prob <= 1, "teleop_demo.operator_misjudge_prob", "must be in [0, 1]", self.operator_misjudge_prob)
+        _check(self.operator_hours > 0, "teleop_demo.operator_hours", "must be > 0", self.operator_hours)
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name.startswith("operator_") and isinstance(value, tuple):
+                _check(value[0] <= value[1], f"teleop_demo.{f.name}", "must be [low, high] with low <= high", value)
+
+    def operator_ranges(self) -> dict[str, Any]:
+        return {f.name.removeprefix("operator_"): getattr(self, f.name) for f in dataclasses.fields(self) if f.name.startswith("operator_") and f.name != "operator_hours"}
+
+
+@dataclass(frozen=True)
 class BenchConfig:
     """The simulation speed benchmark."""
 
@@ -181,6 +247,9 @@ class Params:
     tactile_ae: TactileAEStageConfig = field(default_factory=TactileAEStageConfig)
     lstm_hand: LSTMHandStageConfig = field(default_factory=LSTMHandStageConfig)
     lstm_hand_eval: LSTMHandEvalConfig = field(default_factory=LSTMHandEvalConfig)
+    teleop: TeleopConfig = field(default_factory=TeleopConfig)
+    teleop_demo: TeleopDemoConfig = field(default_factory=TeleopDemoConfig)
+    operator_model: OperatorTimeModel = field(default_factory=OperatorTimeModel)
     bench: BenchConfig = field(default_factory=BenchConfig)
 
 

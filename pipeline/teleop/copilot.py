@@ -1,0 +1,117 @@
+"""The hand slot of shared autonomy: any hand controller drives the fingers as the operator's copilot.
+
+A hand controller is anything with `reset()` and `act(...)` (see `pipeline.rollout.hand_demo.act_on`):
+the force-adaptive controller now, the LSTM and DexGrasp-VLA later. `HandCopilot` decides when
+that controller runs: it keeps the hand open until a grasp trigger fires, runs the controller
+every tick while grasping, and opens the hand when the operator presses release (then re-arms once
+the hand has moved away from the object, so a failed grasp can be retried).
+
+The default `ProximityTrigger` fires when the object sits between the open fingers and the hand has
+been still for a moment. It reads the object's pose from the simulator: privileged state standing
+in for the perception a vision-free controller lacks. A policy that sees (DexGrasp-VLA) decides for
+itself: give it `AlwaysTrigger`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.rollout.hand_demo import act_on
+from pipeline.sim.env import object_in_hand
+from pipeline.sim.hands.spec import HandSpec
+
+STILL_SPEED_M_S = 0.03  # the hand counts as still below this speed ...
+STILL_S = 0.2  # ... for this long
+OPEN_TOLERANCE_RAD = 0.12  # every joint this close to the open pose: the hand is open
+
+
+@dataclass(frozen=True)
+class GraspBox:
+    """Where the object's centre must be in the hand base frame for a grasp (m): between the open
+    fingers (x lateral, y palmar, z along the fingers)."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+    z: tuple[float, float]
+
+    def contains(self, p: np.ndarray) -> bool:
+        return bool(self.x[0] <= p[0] <= self.x[1] and self.y[0] <= p[1] <= self.y[1] and self.z[0] <= p[2] <= self.z[1])
+
+
+def grasp_box(hand: HandSpec) -> GraspBox:
+    """The region under the palm and inside the finger roots where the top-down pre-grasp puts objects."""
+    root_z = min(f.base_pos[2] for f in hand.fingers if f.name != "thumb")
+    radius = max(f.segments[0].radius for f in hand.fingers)
+    palm = hand.palm_half_size
+    return GraspBox(x=(-palm[0] * 0.8, palm[0] * 0.8), y=(palm[1], palm[1] + 0.09), z=(root_z - radius - 0.10, root_z - radius + 0.02))
+
+
+class ProximityTrigger:
+    """Fires once the object is inside the grasp box and the hand has been still for STILL_S."""
+
+    def __init__(self, hand: HandSpec, dt: float) -> None:
+        self.box, self.dt = grasp_box(hand), dt
+        self.reset()
+
+    def reset(self) -> None:
+        self._still_s = 0.0
+        self._last: np.ndarray | None = None
+
+    def in_reach(self, obs: dict) -> bool:
+        return self.box.contains(object_in_hand(obs))
+
+    def __call__(self, obs: dict) -> bool:
+        pos = obs["ee_pose"][:3].astype(float)
+        speed = 0.0 if self._last is None else float(np.linalg.norm(pos - self._last)) / self.dt
+        self._last = pos
+        self._still_s = self._still_s + self.dt if speed < STILL_SPEED_M_S else 0.0
+        return self._still_s >= STILL_S and self.in_reach(obs)
+
+
+class AlwaysTrigger:
+    """For policies that decide the grasp themselves: the controller runs from the first tick."""
+
+    def reset(self) -> None: ...
+
+    def in_reach(self, obs: dict) -> bool:
+        return True
+
+    def __call__(self, obs: dict) -> bool:
+        return True
+
+
+class HandCopilot:
+    """States: `open` (waiting for the trigger) -> `grasping` (the controller acts) -> `releasing`
+    (after the operator's release: open pose until the object is out of reach) -> `open`."""
+
+    def __init__(self, hand: HandSpec, controller, trigger: ProximityTrigger | AlwaysTrigger) -> None:
+        self.hand, self.controller, self.trigger = hand, controller, trigger
+        self.name = getattr(controller, "name", type(controller).__name__)
+        self.open_pose = np.array([hand.open_pose[a.name] for a in hand.actuators])
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = "open"
+        self.grasps = 0
+        self.trigger.reset()
+
+    def act(self, obs: dict, release: bool) -> np.ndarray:
+        """(n_act,) hand joint targets for this tick; `release` is the operator's release button."""
+        if release and self.state == "grasping":
+            self.state = "releasing"
+        if self.state == "releasing" and not release and not self.trigger.in_reach(obs):
+            self.state = "open"
+            self.trigger.reset()
+        if self.state == "open" and not release and self.trigger(obs):
+            self.state = "grasping"
+            self.grasps += 1
+            self.controller.reset()
+        if self.state == "grasping":
+            return np.asarray(act_on(self.controller, obs), dtype=float)
+        return self.open_pose.copy()
+
+
+def hand_is_open(hand_qpos: np.ndarray, open_pose: np.ndarray) -> bool:
+    return bool(np.abs(np.asarray(hand_qpos, dtype=float) - open_pose).max() < OPEN_TOLERANCE_RAD)

@@ -1,0 +1,97 @@
+"""Drive the simulated arm from a live VR stream (UDP, see docs/teleop_protocol.md) or replay a
+recorded session log, with the force-adaptive controller as hand copilot, recording to MCAP.
+
+    python -m pipeline.teleop.live --object "red mug" --seconds 60 --log session.mcap
+    python -m pipeline.teleop.live --replay data/teleop_demo/logs/shared_000000.mcap --log replayed.mcap
+
+The live loop runs in real time (90 Hz input, 30 Hz sim); a stale stream (> teleop.stale_s) holds
+the arm, and re-engaging re-anchors. At the end it prints the endpoint's counters (accepted and
+rejected packets) and the task's success signals.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import pipeline  # noqa: F401  (sets MUJOCO_GL before mujoco is first imported)
+from pipeline.config import load_params, replace
+from pipeline.control.force_adaptive import ForceAdaptiveController, ForceAdaptiveParams
+from pipeline.control.ik import ArmIK
+from pipeline.errors import DexcopilotError
+from pipeline.seeding import derive_seed
+from pipeline.sim import ur3e_constants as UR
+from pipeline.sim.env import DexEnv, EnvOptions
+from pipeline.sim.objects import load_catalog
+from pipeline.teleop.copilot import HandCopilot, ProximityTrigger
+from pipeline.teleop.messages import VR_RATE_HZ
+from pipeline.teleop.session import run_session
+
+CATALOG = "data/objects/catalog.parquet"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--params", default="params.yaml", help="params file (teleop and sim sections)")
+    ap.add_argument("--object", default=None, help="catalog object to pick (default: the first arm_train object; replay: the logged one)")
+    ap.add_argument("--seconds", type=float, default=60.0, help="session length (s)")
+    ap.add_argument("--port", type=int, default=None, help="UDP port (default: teleop.port)")
+    ap.add_argument("--full", action="store_true", help="full teleoperation: the hand follows the stream's `hand` joints")
+    ap.add_argument("--replay", type=Path, default=None, help="replay this session log instead of listening")
+    ap.add_argument("--render", action="store_true", help="render and record the three cameras")
+    ap.add_argument("--log", type=Path, default=None, help="record the session to this MCAP file")
+    ap.add_argument("--seed", type=int, default=0, help="scene seed (replay: the logged one)")
+    args = ap.parse_args(argv)
+    try:
+        params = load_params(args.params)
+        catalog = load_catalog(CATALOG)
+        seed, obj = args.seed, args.object
+        if args.replay is not None:
+            from pipeline.data.mcap_convert import session_metadata
+            from pipeline.teleop.replay import ReplayInput
+
+            session = session_metadata(args.replay).get("session", {})
+            obj, seed = obj or session.get("object"), int(session.get("seed", seed))
+            args.full = args.full or session.get("variant") == "full"
+            operator = ReplayInput(args.replay)
+        else:
+            from pipeline.teleop.endpoint import UDPPoseEndpoint
+
+            operator = UDPPoseEndpoint(port=params.teleop.port if args.port is None else args.port, stale_s=params.teleop.stale_s,
+                                       n_hand=None).start()  # fmt: skip
+        obj = obj or catalog.names("arm_train")[0]
+        env = DexEnv(replace(params.sim, render=args.render), catalog, EnvOptions(mode="arm", scene="pick_place", max_time_s=args.seconds + 5))
+        obs, _ = env.reset(seed=derive_seed(seed, "scene"), options={"objects": [obj]})
+        copilot = None if args.full else HandCopilot(env.hand, ForceAdaptiveController(env.hand, ForceAdaptiveParams(), env.dt), ProximityTrigger(env.hand, env.dt))
+        recorder = None
+        if args.log is not None:
+            from pipeline.teleop.recorder import SessionRecorder
+
+            cams = tuple(c for c in env.sim.cameras if f"image_{c}" in obs)
+            meta = {"object": obj, "seed": seed, "variant": "full" if args.full else "shared", "source": "replay" if args.replay else "live udp"}
+            recorder = SessionRecorder(args.log, arm_joints=UR.JOINTS, hand_joints=[a.joint for a in env.hand.actuators],
+                                       fingers=env.hand.finger_names, cameras=cams, metadata=meta)  # fmt: skip
+        if args.replay is None:
+            print(f"listening on udp://{operator.address[0]}:{operator.address[1]} for {args.seconds:.0f} s (object: {obj})", flush=True)
+        stop = (lambda: operator.done) if args.replay is not None else None
+        result = run_session(
+            env, obs, operator, copilot, ArmIK(params.sim.hand, 1.0 / VR_RATE_HZ), params.teleop.limits(),
+            recorder=recorder, max_time_s=args.seconds, realtime=args.replay is None, stop=stop,
+        )  # fmt: skip
+        if recorder is not None:
+            recorder.close({k: v for k, v in result.meta.items()})
+        counters = operator.stats() if hasattr(operator, "stats") else {}
+        if hasattr(operator, "close"):
+            operator.close()
+        env.close()
+        print(json.dumps({"object": obj, **result.meta, "endpoint": counters}, default=str))
+        return 0
+    except DexcopilotError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
