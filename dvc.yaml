@@ -129,6 +129,45 @@ stages:
       - reports/bench/sim.json:
           cache: false
 
+  teleop_demo:
+    cmd: python -m stages.teleop_demo
+    deps:
+      - data/objects/catalog.parquet
+      - pipeline/sim
+      - pipeline/control
+      - pipeline/teleop
+      - pipeline/rollout
+      - pipeline/data
+      - stages/teleop_demo.py
+    params:
+      - seed
+      - sim
+      - hand_demos
+      - teleop
+      - teleop_demo
+      - operator_model
+    outs:
+      - data/teleop_demo
+    metrics:
+      - reports/teleop_demo/metrics.json:
+          cache: false
+    plots:
+      - reports/teleop_demo/success.png:
+          cache: false
+
+  bench_teleop:
+    cmd: python -m benchmarks.teleop
+    deps:
+      - pipeline/control
+      - pipeline/teleop
+      - pipeline/sim
+      - benchmarks/teleop.py
+    params:
+      - teleop
+    metrics:
+      - reports/bench/teleop.json:
+          cache: false
+
   bench_policy:
     cmd: python -m benchmarks.policy
     deps:

@@ -99,6 +99,38 @@ lstm_hand_eval:
   splits: [hand_train, unseen]
   workers: 0
 
+teleop:                   # the teleop stack: relative motion mapping limits and the live endpoint
+  workspace_lo: [-0.20, -0.30, 0.02]   # m, world box the hand target is clamped to
+  workspace_hi: [0.30, 0.30, 0.45]
+  max_speed_m_s: 0.5                   # end-effector speed limits on the mapped target
+  max_angular_speed_rad_s: 2.0
+  stale_s: 0.1                         # watchdog: a live stream older than this holds the arm
+  port: 9870                           # UDP port of `python -m pipeline.teleop.live`
+
+teleop_demo:              # simulated VR operator picks and places every arm_train object
+  split: arm_train
+  max_objects: 0          # 0 = every object of the split
+  repeats: 3              # sessions per object and variant
+  variants: [shared, full]  # shared autonomy (force-adaptive copilot) | full teleoperation
+  max_time_s: 30.0
+  render: true            # record the three cameras
+  workers: 0
+  operator_hours: 1.0     # modelled collection session for trajectories/hour/person
+  operator_reaction_delay_s: [0.2, 0.45]
+  operator_mean_speed_m_s: [0.12, 0.25]
+  operator_overshoot: [0.0, 0.1]          # fraction of a long reach overshot, then corrected
+  operator_position_error_m: [-0.008, 0.008]  # misjudged pre-grasp, per horizontal axis
+  operator_misjudge_prob: 0.15            # chance of a large misjudgement of the first pre-grasp
+  operator_misjudge_m: [0.02, 0.04]
+  operator_tremor_m: [0.0005, 0.002]
+  operator_tremor_hz: [6.0, 11.0]
+
+operator_model:           # operator time and workload model (docs/operator_model.md); simulated, not people
+  reset_s: 12.0
+  retry_overhead_s: 6.0
+  max_attempts: 3
+  fatigue_per_hour_per_dof: 0.005
+
 bench:
   ticks: 150           # per timing block (5 s of holding at 30 Hz)
   repeats: 5            # blocks, each after a fresh grasp; the JSON reports medians

@@ -16,6 +16,9 @@ lstm_hand:
     epochs: 2
 lstm_hand_eval:
   trials_per_split: 2
+teleop_demo:
+  repeats: 1
+  max_objects: 2
 bench:
   ticks: 60
   repeats: 2

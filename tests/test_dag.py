@@ -28,7 +28,8 @@ def _copy_repo(dst: Path) -> None:
 def test_dvc_repro_smoke_profile(tmp_path):
     _copy_repo(tmp_path)
     for stale in ("reports/sim/grasp_check.json", "reports/bench/sim.json", "reports/objects/summary.json",
-                  "reports/hand_demos/metrics.json", "reports/lstm_hand/metrics.json"):
+                  "reports/hand_demos/metrics.json", "reports/lstm_hand/metrics.json", "reports/teleop_demo/metrics.json",
+                  "reports/bench/teleop.json"):
         (tmp_path / stale).unlink(missing_ok=True)
     merged = apply_profile(tmp_path / "params.yaml", "smoke", tmp_path / "profiles")
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(merged, sort_keys=False))
@@ -46,6 +47,12 @@ def test_dvc_repro_smoke_profile(tmp_path):
     lstm = json.loads((tmp_path / "reports/lstm_hand/metrics.json").read_text())
     assert {"lstm/hand_train", "force_adaptive/unseen", "hand_teleop/unseen"} <= set(lstm["summary"])
     assert (tmp_path / "reports/lstm_hand/success.png").stat().st_size > 1000
+    teleop = json.loads((tmp_path / "reports/teleop_demo/metrics.json").read_text())
+    assert set(teleop["variants"]) == {"shared", "full"} and teleop["variants"]["shared"]["success"]["trials"] == 2
+    assert teleop["mcap_roundtrip"]["shared"]["identical"] == 2 and "simulated operator model" in teleop["operator_time"]["source"]
+    assert len(list((tmp_path / "data/teleop_demo/logs").glob("*.mcap"))) == 4
+    assert (tmp_path / "data/teleop_demo/shared_autonomy/meta/info.json").is_file()
+    assert json.loads((tmp_path / "reports/bench/teleop.json").read_text())["ik_solve"]["n"] > 0
     bench = json.loads((tmp_path / "reports/bench/sim.json").read_text())
     assert bench["results"]["handheld_holding"]["ticks_per_s_tactile_on"] > 0
     second = run(dvc, "repro")
