@@ -115,7 +115,7 @@ teleop_demo:              # simulated VR operator picks and places every arm_tra
   max_time_s: 30.0
   render: true            # record the three cameras
   workers: 0
-  operator_hours: 1.0     # modelled collection session for trajectories/hour/person
+  session_hours: 1.0     # modelled collection session for trajectories/hour/person
   operator_reaction_delay_s: [0.2, 0.45]
   operator_mean_speed_m_s: [0.12, 0.25]
   operator_overshoot: [0.0, 0.1]          # fraction of a long reach overshot, then corrected

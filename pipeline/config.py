@@ -123,14 +123,11 @@ class HandDemosConfig:
 
     def __post_init__(self) -> None:
         _check(self.n_controller >= 0 and self.n_teleop >= 0, "hand_demos.n_controller/n_teleop", "must be >= 0", (self.n_controller, self.n_teleop))
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, tuple):
-                _check(value[0] <= value[1], f"hand_demos.{f.name}", "must be [low, high] with low <= high", value)
+        _check_ranges(self, "hand_demos")
 
     def ranges(self, prefix: str) -> dict[str, Range]:
         """The ranges of one group ('controller', 'teleop', 'operator') without the prefix."""
-        return {f.name.removeprefix(prefix + "_"): getattr(self, f.name) for f in dataclasses.fields(self) if f.name.startswith(prefix + "_")}
+        return _group(self, prefix)
 
 
 @dataclass(frozen=True)
@@ -203,7 +200,7 @@ class TeleopDemoConfig:
     max_time_s: float = 30.0  # a session that runs longer is cut and counts as a failure
     render: bool = True  # record the three cameras (MCAP and dataset)
     workers: int = 0  # 0 = one per core
-    operator_hours: float = 1.0  # length of the modelled collection session (trajectories/hour/person)
+    session_hours: float = 1.0  # length of the modelled collection session (trajectories/hour/person)
     operator_reaction_delay_s: Range = (0.2, 0.45)
     operator_mean_speed_m_s: Range = (0.12, 0.25)
     operator_overshoot: Range = (0.0, 0.1)
@@ -217,14 +214,12 @@ class TeleopDemoConfig:
         _check(self.repeats >= 1, "teleop_demo.repeats", "must be >= 1", self.repeats)
         _check(set(self.variants) <= {"shared", "full"} and len(self.variants) >= 1, "teleop_demo.variants", "must list shared and/or full", self.variants)
         _check(0 <= self.operator_misjudge_prob <= 1, "teleop_demo.operator_misjudge_prob", "must be in [0, 1]", self.operator_misjudge_prob)
-        _check(self.operator_hours > 0, "teleop_demo.operator_hours", "must be > 0", self.operator_hours)
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if f.name.startswith("operator_") and isinstance(value, tuple):
-                _check(value[0] <= value[1], f"teleop_demo.{f.name}", "must be [low, high] with low <= high", value)
+        _check(self.session_hours > 0, "teleop_demo.session_hours", "must be > 0", self.session_hours)
+        _check_ranges(self, "teleop_demo", "operator")
 
     def operator_ranges(self) -> dict[str, Any]:
-        return {f.name.removeprefix("operator_"): getattr(self, f.name) for f in dataclasses.fields(self) if f.name.startswith("operator_") and f.name != "operator_hours"}
+        """The simulated VR operator's ranges (pipeline.teleop.vr_operator.sample_params) without the prefix."""
+        return _group(self, "operator")
 
 
 @dataclass(frozen=True)
@@ -264,6 +259,19 @@ class _ValueProblem(Exception):
 def _check(ok: bool, key: str, expected: str, value: Any) -> None:
     if not ok:
         raise ConfigError(f"key '{key}': {expected}, got {value!r}")
+
+
+def _check_ranges(cfg: Any, section: str, prefix: str = "") -> None:
+    """Every (low, high) tuple field of `cfg` (whose name starts with `prefix`) has low <= high."""
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        if f.name.startswith(prefix) and isinstance(value, tuple) and len(value) == 2:
+            _check(value[0] <= value[1], f"{section}.{f.name}", "must be [low, high] with low <= high", value)
+
+
+def _group(cfg: Any, prefix: str) -> dict[str, Any]:
+    """The fields of `cfg` named `<prefix>_<key>`, keyed by `<key>`."""
+    return {f.name.removeprefix(prefix + "_"): getattr(cfg, f.name) for f in dataclasses.fields(cfg) if f.name.startswith(prefix + "_")}
 
 
 def _type_name(tp: Any) -> str:

@@ -29,7 +29,7 @@ from pipeline.data.validate import validate_dataset
 from pipeline.errors import DatasetError
 from pipeline.eval.stats import rate_summary
 from pipeline.rollout.collect import code_digest, collect
-from pipeline.rollout.pick_place import VARIANT_LABELS, PickPlaceSpec, plan_pick_place, run_pick_place
+from pipeline.rollout.pick_place import VARIANT_LABELS, PickPlaceSpec, plan_pick_place, run_pick_place, task_text
 from pipeline.sim.hand import hand_spec
 from pipeline.sim.objects import load_catalog
 from pipeline.teleop.workload import Attempt, compare
@@ -54,7 +54,7 @@ def run_episode(sim, limits, max_time_s: float, render: bool, spec: PickPlaceSpe
     result = run_pick_place(sim, load_catalog(CATALOG), spec, limits, max_time_s, log_path=log, render=render)
     m = result.meta
     meta = EpisodeMeta(
-        index=spec.index, source=SOURCES[spec.variant], task=f"pick up the {spec.object} and place it in the target region",
+        index=spec.index, source=SOURCES[spec.variant], task=task_text(spec.object),
         object_name=spec.object, seed=spec.seed, success=m["success"], signals=m["signals"],
         params={k: m[k] for k in ("duration_s", "attempts", "gave_up", "active_s", "dof", "stale_samples", "anchors")}
         | {"variant": spec.variant, "repeat": spec.repeat, "log": log.name, "operator": spec.operator.as_dict(),
@@ -122,7 +122,7 @@ def _plot(report: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    variants = [v for v in report["variants"]]
+    variants = list(report["variants"])
     fig, axes = plt.subplots(1, 2, figsize=(8, 3.2))
     rates = [report["variants"][v]["success"] for v in variants]
     labels = [VARIANT_LABELS[v] for v in variants]
@@ -176,7 +176,7 @@ def main() -> None:
         metas_by_variant[variant] = [store.meta(i) for i in store.done_indices()]
         report["variants"][variant] = _variant_report(metas_by_variant[variant])
     if set(metas_by_variant) == {"shared", "full"}:
-        c = compare(_attempts(metas_by_variant["shared"]), _attempts(metas_by_variant["full"]), params.operator_model, cfg.operator_hours, params.seed)
+        c = compare(_attempts(metas_by_variant["shared"]), _attempts(metas_by_variant["full"]), params.operator_model, cfg.session_hours, params.seed)
         report["operator_time"] = {
             "source": c["source"],
             "ratio_shared_over_full": c["ratio_trajectories_per_hour"],

@@ -46,8 +46,8 @@ class ForceAdaptiveController:
         if len(params.finger_scale) != len(hand.fingers):
             raise ValueError(f"finger_scale has {len(params.finger_scale)} entries, hand {hand.name} has {len(hand.fingers)} fingers")
         joints = [a.joint for a in hand.actuators]
-        open_q = np.array([hand.open_pose[a.name] for a in hand.actuators])
-        closed_q = np.array([hand.closed_pose[a.name] for a in hand.actuators])
+        open_q = hand.open_targets()
+        closed_q = hand.closed_targets()
         self._open, self._closed = open_q, closed_q
         self._finger_of = np.array([_finger_index(hand, j) for j in joints])
         self._direction = np.zeros(len(joints))

@@ -37,7 +37,7 @@ from pipeline.data.schema import (
 )
 from pipeline.errors import DatasetError
 from pipeline.teleop.messages import Buttons, VRSample
-from pipeline.teleop.recorder import (
+from pipeline.teleop.log_format import (
     ARM_ACTION,
     ARM_STATE,
     CAMERA_PREFIX,

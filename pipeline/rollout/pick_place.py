@@ -9,7 +9,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 from pipeline.config import SimConfig, replace
 from pipeline.control.force_adaptive import ForceAdaptiveController, ForceAdaptiveParams
@@ -82,7 +81,7 @@ def run_pick_place(
             "operator_done": operator.done,
         }  # fmt: skip
         if recorder is not None:
-            recorder.close({k: v for k, v in result.meta.items()})
+            recorder.close(dict(result.meta))
             recorder = None
         return result
     finally:
@@ -102,10 +101,6 @@ def session_metadata(spec: PickPlaceSpec) -> dict[str, Any]:
 def default_spec(index: int, variant: str, obj: str, seed: int) -> PickPlaceSpec:
     """A spec with the default operator, controller and hand teleop (for tests and quick trials)."""
     return PickPlaceSpec(index, variant, obj, 0, seed, VROperatorParams(), ForceAdaptiveParams(), HandTeleopParams())
-
-
-def success_rate(results: list[SessionResult]) -> float:
-    return float(np.mean([r.meta["success"] for r in results])) if results else 0.0
 
 
 def plan_pick_place(cfg, hand_demos, catalog: Catalog, seed: int) -> list[PickPlaceSpec]:

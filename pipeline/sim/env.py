@@ -156,7 +156,7 @@ class DexEnv(gym.Env):
         self.model, self.data = m, d
         self._hand_act = np.array([m.actuator(a).id for a in self.hand_names.actuators])
         self._hand_qadr = np.array([m.joint(j).qposadr[0] for j in self.hand_names.joints])
-        self._hand_target = np.array([self.hand.open_pose[a.name] for a in self.hand.actuators])
+        self._hand_target = self.hand.open_targets()
         if world.mode == "arm":
             self._arm_act = np.array([m.actuator(a).id for a in UR.ACTUATOR_NAMES])
             self._arm_qadr = np.array([m.joint(j).qposadr[0] for j in UR.JOINT_NAMES])

@@ -23,6 +23,13 @@ def palm_down_rotation(finger_dir: np.ndarray) -> np.ndarray:
     return np.stack([x, y, z], axis=1)
 
 
+def finger_roots_z(hand: HandSpec) -> float:
+    """Hand-frame z (along the fingers) of the palmar surface at the finger roots: the proximal
+    phalanges' lowest base minus their radius. Top-down grasps put objects just inside it."""
+    root_z = min(f.base_pos[2] for f in hand.fingers if f.name != "thumb")
+    return root_z - max(f.segments[0].radius for f in hand.fingers)
+
+
 def top_down_pregrasp(
     hand: HandSpec, object_pose: np.ndarray, size_xyz: tuple[float, float, float], finger_hint: np.ndarray | None = None
 ) -> np.ndarray:
@@ -44,9 +51,7 @@ def top_down_pregrasp(
     width = float(np.abs(axis @ R_obj) @ np.array(size_xyz))  # bounding-box extent along the grasp axis
     half_world = np.abs(R_obj) @ (0.5 * np.array(size_xyz))
     R = palm_down_rotation(axis)
-    finger_root_z = min(f.base_pos[2] for f in hand.fingers if f.name != "thumb")
-    finger_r = max(f.segments[0].radius for f in hand.fingers)
-    grasp_z = finger_root_z - finger_r - FINGER_CLEARANCE_M - width / 2  # object centre along hand z
+    grasp_z = finger_roots_z(hand) - FINGER_CLEARANCE_M - width / 2  # object centre along hand z
     top = float(object_pose[2] + half_world[2])
     palm_half_thickness = hand.palm_half_size[1]
     palm_height = max(top + PALM_GAP_M, THUMB_CLEARANCE_M)

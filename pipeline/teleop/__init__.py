@@ -8,7 +8,8 @@ teleoperation stack a real VR device plugs into through the same interfaces.
 - mapping.py       relative motion mapping T_robot,t = T_robot,0 (T_VR,0^-1 T_VR,t), clutch, limits
 - copilot.py       the hand slot: any hand controller as the shared-autonomy copilot
 - session.py       the teleop loop (90 Hz input + IK, 30 Hz hand + recording); live.py its CLI
-- recorder.py      MCAP session logs (Foxglove schemas); pipeline/data/mcap_convert.py reads them
+- recorder.py      MCAP session logs (log_format.py: topics, Foxglove/dexcopilot schemas, codecs);
+                   pipeline/data/mcap_convert.py reads them
 - workload.py      operator time and workload model (trajectories/hour/person)
 - handheld_operator.py, hand_teleop.py, motion.py   the handheld grasp operator and shared motion models
 """

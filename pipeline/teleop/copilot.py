@@ -20,6 +20,7 @@ import numpy as np
 
 from pipeline.rollout.hand_demo import act_on
 from pipeline.sim.env import object_in_hand
+from pipeline.sim.grasp_planner import finger_roots_z
 from pipeline.sim.hands.spec import HandSpec
 
 STILL_SPEED_M_S = 0.03  # the hand counts as still below this speed ...
@@ -42,10 +43,9 @@ class GraspBox:
 
 def grasp_box(hand: HandSpec) -> GraspBox:
     """The region under the palm and inside the finger roots where the top-down pre-grasp puts objects."""
-    root_z = min(f.base_pos[2] for f in hand.fingers if f.name != "thumb")
-    radius = max(f.segments[0].radius for f in hand.fingers)
+    roots = finger_roots_z(hand)
     palm = hand.palm_half_size
-    return GraspBox(x=(-palm[0] * 0.8, palm[0] * 0.8), y=(palm[1], palm[1] + 0.09), z=(root_z - radius - 0.10, root_z - radius + 0.02))
+    return GraspBox(x=(-palm[0] * 0.8, palm[0] * 0.8), y=(palm[1], palm[1] + 0.09), z=(roots - 0.10, roots + 0.02))
 
 
 class ProximityTrigger:
@@ -89,7 +89,7 @@ class HandCopilot:
     def __init__(self, hand: HandSpec, controller, trigger: ProximityTrigger | AlwaysTrigger) -> None:
         self.hand, self.controller, self.trigger = hand, controller, trigger
         self.name = getattr(controller, "name", type(controller).__name__)
-        self.open_pose = np.array([hand.open_pose[a.name] for a in hand.actuators])
+        self.open_pose = hand.open_targets()
         self.reset()
 
     def reset(self) -> None:

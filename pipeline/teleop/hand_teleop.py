@@ -53,8 +53,8 @@ class HandTeleoperator:
 
     def __init__(self, hand: HandSpec, params: HandTeleopParams, rng: np.random.Generator, dt: float) -> None:
         self.hand, self.p, self.dt, self.rng = hand, params, dt, rng
-        self._open = np.array([hand.open_pose[a.name] for a in hand.actuators])
-        self._closed = np.array([hand.closed_pose[a.name] for a in hand.actuators])
+        self._open = hand.open_targets()
+        self._closed = hand.closed_targets()
         finger_of = {j.name: i for i, f in enumerate(hand.fingers) for s in f.segments for j in s.joints}
         self._finger = np.array([finger_of[a.joint] for a in hand.actuators])
         self._thumb = np.array([hand.fingers[i].name == "thumb" for i in self._finger])

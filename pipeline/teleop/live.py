@@ -75,13 +75,12 @@ def main(argv: list[str] | None = None) -> int:
                                        fingers=env.hand.finger_names, cameras=cams, metadata=meta)  # fmt: skip
         if args.replay is None:
             print(f"listening on udp://{operator.address[0]}:{operator.address[1]} for {args.seconds:.0f} s (object: {obj})", flush=True)
-        stop = (lambda: operator.done) if args.replay is not None else None
         result = run_session(
             env, obs, operator, copilot, ArmIK(params.sim.hand, 1.0 / VR_RATE_HZ), params.teleop.limits(),
-            recorder=recorder, max_time_s=args.seconds, realtime=args.replay is None, stop=stop,
+            recorder=recorder, max_time_s=args.seconds, realtime=args.replay is None,
         )  # fmt: skip
         if recorder is not None:
-            recorder.close({k: v for k, v in result.meta.items()})
+            recorder.close(dict(result.meta))
         counters = operator.stats() if hasattr(operator, "stats") else {}
         if hasattr(operator, "close"):
             operator.close()

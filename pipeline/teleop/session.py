@@ -11,6 +11,7 @@ and the loop returns the 30 Hz frames of the arm_hand dataset schema.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -19,12 +20,12 @@ import numpy as np
 
 from pipeline.control.ik import ArmIK
 from pipeline.data.schema import ACTION, ARM_SOURCE, HAND_SOURCE, INTERVENTION, Source
+from pipeline.rollout.hand_demo import CLOSED_SPEED
 from pipeline.sim.env import DexEnv
 from pipeline.teleop.copilot import HandCopilot, hand_is_open
 from pipeline.teleop.mapping import MappingLimits, RelativeMotionMapping
 from pipeline.teleop.messages import OperatorInput, OperatorView, VRSample
 
-CLOSED_SPEED_RAD_S = 0.05  # the fingers have stopped moving: what an operator sees as "closed"
 
 
 class ArmTeleop:
@@ -72,29 +73,29 @@ def frame(obs: dict, arm: np.ndarray, hand: np.ndarray, arm_source: Source, hand
 
 def run_session(
     env: DexEnv, obs: dict, operator: OperatorInput, copilot: HandCopilot | None, ik: ArmIK, limits: MappingLimits,
-    recorder: Any = None, max_time_s: float = 30.0, realtime: bool = False, stop: Any = None,
+    recorder: Any = None, max_time_s: float = 30.0, realtime: bool = False,
 ) -> SessionResult:  # fmt: skip
-    """Run one session from `obs` (just after `env.reset`) until the operator is done (`operator.done`),
-    `stop()` says so, or `max_time_s`. `copilot` None means full teleoperation: the hand follows the
+    """Run one session from `obs` (just after `env.reset`) until the operator is done (`operator.done`:
+    the simulated operator's task, the end of a replayed log) or `max_time_s`. `copilot` None means full teleoperation: the hand follows the
     samples' `hand` joints. `realtime` paces the loop to the wall clock (a live operator)."""
     sub = max(1, int(round(operator.rate_hz / env.sim.control_hz)))
     arm = ArmTeleop(ik, limits, obs["arm_target"], operator.rate_hz)
     cameras = tuple(c for c in env.sim.cameras if f"image_{c}" in obs)
     hand_source = Source.COPILOT if copilot is not None else Source.TELEOP
-    open_pose = np.array([env.hand.open_pose[a.name] for a in env.hand.actuators])
+    open_pose = env.hand.open_targets()
     hand_cmd = obs["hand_target"].astype(float)
     rows: list[dict[str, np.ndarray]] = []
     prev_q = obs["hand_qpos"].copy()
     stale = 0
     tick, t, info = 0, 0.0, {}
     wall0 = time.perf_counter()
-    while t < max_time_s - 1e-9 and not getattr(operator, "done", False) and not (stop is not None and stop()):
+    while t < max_time_s - 1e-9 and not getattr(operator, "done", False):
         speed = float(np.abs(obs["hand_qpos"] - prev_q).max()) * env.sim.control_hz
         prev_q = obs["hand_qpos"].copy()
         view = OperatorView(
             t=t, ee_pose=obs["ee_pose"].astype(float), object_pose=obs["object_pose"].astype(float),
             target_region=env.layout.target_region if env.layout else None,
-            hand_closed=speed < CLOSED_SPEED_RAD_S and not hand_is_open(obs["hand_qpos"], open_pose),
+            hand_closed=speed < CLOSED_SPEED and not hand_is_open(obs["hand_qpos"], open_pose),
             hand_open=hand_is_open(obs["hand_qpos"], open_pose),
         )  # fmt: skip
         commands, release, hand_in = [], False, None
@@ -102,7 +103,7 @@ def run_session(
             ts = t + j / operator.rate_hz
             if realtime:
                 time.sleep(max(0.0, wall0 + ts - time.perf_counter()))
-            sample = operator.read(OperatorView(**{**view.__dict__, "t": ts}))
+            sample = operator.read(dataclasses.replace(view, t=ts))
             stale += sample is None
             q, target = arm.command(sample, view.ee_pose)
             commands.append(q)

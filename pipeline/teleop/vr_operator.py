@@ -117,7 +117,7 @@ class SimulatedVROperator:
         self.rng = rng
         self.tremor = Tremor(rng, params.tremor_m, params.tremor_hz)
         self._fingers = HandTeleoperator(hand, hand_teleop or HandTeleopParams(), rng, self.dt) if variant == "full" else None
-        self._open = np.array([hand.open_pose[a.name] for a in hand.actuators])
+        self._open = hand.open_targets()
         self._hand_cmd = self._open.copy()
         self._hand_from = self._open.copy()
         self.t, self.seq = 0.0, 0

@@ -81,7 +81,7 @@ def test_replay_drives_the_arm_through_the_same_session(shared_session, sim, cat
         obs, _ = env.reset(seed=derive_seed(spec.seed, "scene"), options={"objects": [arm_object]})
         copilot = HandCopilot(env.hand, ForceAdaptiveController(env.hand, spec.controller, env.dt), ProximityTrigger(env.hand, env.dt))
         replay = ReplayInput(log)
-        replayed = run_session(env, obs, replay, copilot, ArmIK(sim.hand, 1 / VR_RATE_HZ), LIMITS, max_time_s=25.0, stop=lambda: replay.done)
+        replayed = run_session(env, obs, replay, copilot, ArmIK(sim.hand, 1 / VR_RATE_HZ), LIMITS, max_time_s=25.0)
     finally:
         env.close()
     assert np.array_equal(replayed.frames["action"], result.frames["action"])

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class JointSpec:
@@ -97,3 +99,11 @@ class HandSpec:
     @property
     def n_actuators(self) -> int:
         return len(self.actuators)
+
+    def open_targets(self) -> np.ndarray:
+        """(n_act,) the open pose as actuator targets, in actuator order (rad)."""
+        return np.array([self.open_pose[a.name] for a in self.actuators])
+
+    def closed_targets(self) -> np.ndarray:
+        """(n_act,) the closed power-grasp pose as actuator targets, in actuator order (rad)."""
+        return np.array([self.closed_pose[a.name] for a in self.actuators])
