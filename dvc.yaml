@@ -1,11 +1,20 @@
 # The dexcopilot DAG. Each stage: `python -m stages.<name>` reads its params section(s).
+# deps list every project module a stage can run (tests/test_dvc_deps.py checks it: its failure
+# names the files to add); outputs are the paths of pipeline/paths.py.
 stages:
   objects:
     cmd: python -m stages.objects
     deps:
-      - pipeline/sim/objects.py
-      - pipeline/sim/object_kinds.py
-      - pipeline/sim/object_geometry.py
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/config.py
+      - pipeline/errors.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/seeding.py
+      - pipeline/sim
+      - stages/__init__.py
+      - stages/_common.py
       - stages/objects.py
     params:
       - seed
@@ -20,7 +29,19 @@ stages:
     cmd: python -m stages.grasp_check
     deps:
       - data/objects/catalog.parquet
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/errors.py
+      - pipeline/parallel.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/rollout
+      - pipeline/seeding.py
       - pipeline/sim
+      - stages/__init__.py
+      - stages/_common.py
       - stages/grasp_check.py
     params:
       - seed
@@ -34,11 +55,37 @@ stages:
     cmd: python -m stages.hand_demos
     deps:
       - data/objects/catalog.parquet
-      - pipeline/sim
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
       - pipeline/control
-      - pipeline/teleop
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/publish.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/eval
+      - pipeline/operators
+      - pipeline/parallel.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/reports
       - pipeline/rollout
-      - pipeline/data
+      - pipeline/seeding.py
+      - pipeline/sim
+      - pipeline/teleop
+      - stages/__init__.py
+      - stages/_common.py
       - stages/hand_demos.py
     params:
       - seed
@@ -54,10 +101,26 @@ stages:
     cmd: python -m stages.tactile_ae
     deps:
       - data/hand_demos
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/config.py
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/read.py
+      - pipeline/data/schema.py
+      - pipeline/errors.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/hand_data.py
       - pipeline/policies/tactile_ae.py
       - pipeline/policies/tactile_ae_train.py
-      - pipeline/policies/hand_data.py
-      - pipeline/policies/hand_configs.py
+      - pipeline/policies/training.py
+      - pipeline/seeding.py
+      - pipeline/sim
+      - stages/__init__.py
+      - stages/_common.py
       - stages/tactile_ae.py
     params:
       - seed
@@ -75,10 +138,26 @@ stages:
     cmd: python -m stages.lstm_hand
     deps:
       - data/hand_demos
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/config.py
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/read.py
+      - pipeline/data/schema.py
+      - pipeline/errors.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/hand_data.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/lstm_hand_train.py
-      - pipeline/policies/hand_data.py
-      - pipeline/policies/hand_configs.py
+      - pipeline/policies/training.py
+      - pipeline/seeding.py
+      - pipeline/sim
+      - stages/__init__.py
+      - stages/_common.py
       - stages/lstm_hand.py
     params:
       - seed
@@ -97,11 +176,37 @@ stages:
     deps:
       - data/objects/catalog.parquet
       - models/lstm_hand
-      - pipeline/sim
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
       - pipeline/control
-      - pipeline/teleop
-      - pipeline/rollout
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/publish.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
       - pipeline/eval
+      - pipeline/operators
+      - pipeline/parallel.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/reports
+      - pipeline/rollout
+      - pipeline/seeding.py
+      - pipeline/sim
+      - pipeline/teleop
+      - stages/__init__.py
+      - stages/_common.py
       - stages/lstm_hand_eval.py
     params:
       - seed
@@ -120,8 +225,19 @@ stages:
     deps:
       - data/objects/catalog.parquet
       - reports/sim/grasp_check.json
-      - pipeline/sim
+      - benchmarks/__init__.py
       - benchmarks/sim.py
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/errors.py
+      - pipeline/parallel.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/rollout
+      - pipeline/seeding.py
+      - pipeline/sim
     params:
       - sim
       - bench
@@ -133,11 +249,39 @@ stages:
     cmd: python -m stages.teleop_demo
     deps:
       - data/objects/catalog.parquet
-      - pipeline/sim
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
       - pipeline/control
-      - pipeline/teleop
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/mcap_convert.py
+      - pipeline/data/publish.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/eval
+      - pipeline/operators
+      - pipeline/parallel.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/reports
       - pipeline/rollout
-      - pipeline/data
+      - pipeline/seeding.py
+      - pipeline/sessionlog
+      - pipeline/sim
+      - pipeline/teleop
+      - stages/__init__.py
+      - stages/_common.py
       - stages/teleop_demo.py
     params:
       - seed
@@ -158,10 +302,31 @@ stages:
   bench_teleop:
     cmd: python -m benchmarks.teleop
     deps:
-      - pipeline/control
-      - pipeline/teleop
-      - pipeline/sim
+      - benchmarks/__init__.py
+      - benchmarks/sim.py
       - benchmarks/teleop.py
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/errors.py
+      - pipeline/operators
+      - pipeline/parallel.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/rollout
+      - pipeline/seeding.py
+      - pipeline/sim
+      - pipeline/teleop
     params:
       - teleop
     metrics:
@@ -171,8 +336,19 @@ stages:
   bench_policy:
     cmd: python -m benchmarks.policy
     deps:
-      - pipeline/policies
+      - benchmarks/__init__.py
       - benchmarks/policy.py
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/data/__init__.py
+      - pipeline/data/schema.py
+      - pipeline/errors.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla
+      - pipeline/policies/train.py
+      - pipeline/policies/training.py
+      - pipeline/seeding.py
     metrics:
       - reports/bench/policy.json:
           cache: false

@@ -26,6 +26,7 @@ import torch  # noqa: E402
 from lerobot.configs import FeatureType, PolicyFeature  # noqa: E402
 from lerobot.policies.factory import make_pre_post_processors  # noqa: E402
 
+from pipeline.paths import BENCH_POLICY  # noqa: E402
 from pipeline.policies.dexvla import DexVLAConfig, DexVLAPolicy, synthetic  # noqa: E402
 from pipeline.policies.train import train  # noqa: E402
 
@@ -183,7 +184,7 @@ def bench_end_to_end(
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("reports/bench/policy.json"))
+    parser.add_argument("--out", type=Path, default=Path(BENCH_POLICY))
     parser.add_argument("--inference-iters", type=int, default=200)
     parser.add_argument("--train-iters", type=int, default=10)
     parser.add_argument("--batch-size", type=int, default=32)

@@ -18,17 +18,18 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-import pipeline  # noqa: F401  (sets MUJOCO_GL before mujoco is first imported)
 import mujoco
 
-from pipeline.config import GraspCheckConfig, load_params, replace
+import pipeline  # noqa: F401  (sets MUJOCO_GL before mujoco is first imported)
+from pipeline.artifacts import write_json
+from pipeline.config import GraspCheckConfig, replace
+from pipeline.params import load_params
+from pipeline.paths import BENCH_SIM, CATALOG, GRASP_CHECK_REPORT
+from pipeline.rollout.grasp_check import scripted_grasp
 from pipeline.sim.env import DexEnv, EnvOptions
-from pipeline.sim.grasp_check import scripted_grasp
 from pipeline.sim.objects import load_catalog
 
-OUT = Path("reports/bench/sim.json")
-CATALOG = "data/objects/catalog.parquet"
-GRASP_REPORT = Path("reports/sim/grasp_check.json")  # the bench holds objects this check held
+GRASP_REPORT = Path(GRASP_CHECK_REPORT)  # the bench holds objects this check held
 
 
 def _holding_env(sim, catalog, name: str, mode: str) -> tuple[DexEnv, dict]:
@@ -116,8 +117,7 @@ def main() -> None:
             "machine_probe_us_after": machine_probe_us(),
         },
     }
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(report, indent=2) + "\n")
+    write_json(BENCH_SIM, report)
     print(json.dumps(results, indent=2))
 
 

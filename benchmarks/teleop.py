@@ -17,23 +17,24 @@ import subprocess
 import sys
 import time
 from datetime import datetime, timezone
-from pathlib import Path
 
 import numpy as np
 
 import pipeline  # noqa: F401  (sets MUJOCO_GL before mujoco is first imported)
 from benchmarks.sim import machine_probe_us
-from pipeline.config import load_params
+from pipeline.artifacts import write_json
+from pipeline.control.grasp_planner import palm_down_rotation
 from pipeline.control.ik import ArmIK
+from pipeline.control.trajectory import minimum_jerk
+from pipeline.params import load_params
+from pipeline.paths import BENCH_TELEOP
 from pipeline.sim import ur3e_constants as UR
-from pipeline.sim.grasp_planner import palm_down_rotation
 from pipeline.sim.physics import quat_from_matrix
+from pipeline.teleop.arm_slot import OperatorArm
 from pipeline.teleop.endpoint import UDPPoseEndpoint
+from pipeline.teleop.mapping import MappingLimits
 from pipeline.teleop.messages import VR_RATE_HZ
-from pipeline.teleop.motion import minimum_jerk
-from pipeline.teleop.session import ArmTeleop
 
-OUT = Path("reports/bench/teleop.json")
 STREAM_S = 6.0
 
 
@@ -68,10 +69,11 @@ def ik_timing(hand: str, repeats: int = 3) -> dict:
 
 def pose_to_command(hand: str) -> dict:
     ik = ArmIK(hand, 1.0 / VR_RATE_HZ)
-    arm = ArmTeleop(ik, load_params().teleop.limits(), np.array(UR.HOME_Q), VR_RATE_HZ)
+    params = load_params()
     ee = np.concatenate([[0.05, 0.0, 0.22], quat_from_matrix(palm_down_rotation(np.array([1.0, 0.0, 0.0])))])
     latencies: list[float] = []
     with UDPPoseEndpoint() as endpoint:
+        arm = OperatorArm(endpoint, ik, MappingLimits.from_config(params.teleop), np.array(UR.HOME_Q), params.sim.control_hz)
         port = endpoint.address[1]
         client = subprocess.Popen(
             [sys.executable, "-m", "pipeline.teleop.client", "--port", str(port), "--hz", str(VR_RATE_HZ), "--seconds", str(STREAM_S)],
@@ -107,8 +109,7 @@ def main() -> None:
             "probe_us_after": machine_probe_us(), "when": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         },
     }  # fmt: skip
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(report, indent=2) + "\n")
+    write_json(BENCH_TELEOP, report)
     print(json.dumps(report, indent=2))
 
 

@@ -1,28 +1,44 @@
-"""Typed, frozen views of params.yaml: one dataclass per section, strict loading.
+"""Typed, frozen views of params.yaml: one dataclass per section, each validated when built.
 
-A missing key, an unknown key or a value of the wrong type is an error that names the file, the
-key and the expected type; nothing falls back to a silent default. Defaults in the dataclasses
-exist for building configs in code and tests; the params file must still list every key.
+Pure dataclasses with no project imports but the errors: every layer may read them. Loading a
+params file strictly (unknown key, missing key or wrong type = an error naming file, key and type)
+is `pipeline.params`. Defaults exist for building configs in code and tests; the params file must
+still list every key.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import types
-import typing
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
-
-import yaml
+import math
+import numbers
+from dataclasses import asdict, dataclass, field
+from typing import Any, Literal, TypeVar
 
 from pipeline.errors import ConfigError
-from pipeline.teleop.workload import OperatorTimeModel
-from pipeline.policies.hand_configs import DERIVED, LSTMHandConfig, LSTMHandTrainConfig, TactileAEConfig, TactileAETrainConfig
 
 T = TypeVar("T")
 
-DEFAULT_PARAMS = Path("params.yaml")
+# A field with this metadata key is not read from params.yaml (pipeline/params.py rejects it there).
+DERIVED = "derived"
+Range = tuple[float, float]
+
+
+def _check(ok: bool, key: str, expected: str, value: Any) -> None:
+    if not ok:
+        raise ConfigError(f"key '{key}': {expected}, got {value!r}")
+
+
+def _check_ranges(cfg: Any, section: str, prefix: str = "") -> None:
+    """Every (low, high) tuple field of `cfg` (whose name starts with `prefix`) has low <= high."""
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        if f.name.startswith(prefix) and isinstance(value, tuple) and len(value) == 2:
+            _check(value[0] <= value[1], f"{section}.{f.name}", "must be [low, high] with low <= high", value)
+
+
+def _group(cfg: Any, prefix: str) -> dict[str, Any]:
+    """The fields of `cfg` named `<prefix>_<key>`, keyed by `<key>`."""
+    return {f.name.removeprefix(prefix + "_"): getattr(cfg, f.name) for f in dataclasses.fields(cfg) if f.name.startswith(prefix + "_")}
 
 
 # ---------------------------------------------------------------- sections
@@ -84,8 +100,6 @@ class GraspCheckConfig:
     workers: int = 0  # 0 = one per core
 
 
-Range = tuple[float, float]
-
 
 @dataclass(frozen=True)
 class HandDemosConfig:
@@ -128,6 +142,136 @@ class HandDemosConfig:
     def ranges(self, prefix: str) -> dict[str, Range]:
         """The ranges of one group ('controller', 'teleop', 'operator') without the prefix."""
         return _group(self, prefix)
+
+
+@dataclass(frozen=True)
+class TactileAEConfig:
+    """Size of the tactile autoencoder.
+
+    latent_dim: size of the spatial tactile latent per fingertip (the paper's 128).
+    channels: conv widths (c_full, c_half): c_full at the taxel resolution 10 x 12, c_half at 5 x 6
+        after one stride-2 conv. The encoder is conv3x3(3->c_full), conv3x3/2(c_full->c_half),
+        conv3x3(c_half->c_half), linear(c_half*5*6 -> latent_dim); the decoder mirrors it with a
+        4x4 stride-2 transposed conv back to 10 x 12. GELU between layers, none on the latent.
+    """
+
+    latent_dim: int = 128
+    channels: tuple[int, int] = (16, 32)
+
+    def __post_init__(self) -> None:
+        if self.latent_dim < 1:
+            raise ConfigError(f"tactile_ae.latent_dim must be >= 1, got {self.latent_dim}")
+        if len(self.channels) != 2 or min(self.channels) < 1:
+            raise ConfigError(f"tactile_ae.channels must be two widths >= 1, got {self.channels}")
+
+
+@dataclass(frozen=True)
+class TactileAETrainConfig:
+    """How the tactile autoencoder is trained. One sample is one fingertip's taxel map.
+
+    steps: optimiser steps. batch_size: maps per step.
+    lr: AdamW peak learning rate, reached after warmup_steps of linear warmup, then a cosine decay to
+        lr * final_lr_fraction. weight_decay: AdamW weight decay.
+    empty_fraction: share of each batch drawn from no-contact maps; the rest are contact maps, drawn in
+        shuffled passes. No-contact maps are most frames: sampled as they occur they would dominate the
+        loss, left out the latent of "no contact" would drift.
+    contact_threshold_n: a map is a contact map when any taxel component exceeds this magnitude (N).
+    val_fraction: share of episodes held out, as whole episodes.
+    eval_every: steps between training-curve points.
+    max_eval_maps: held-out contact maps scored at each curve point (a fixed sample); final metrics use all.
+    torch_threads: torch intra-op threads while training (two threads on this 2-core class of machine
+        ran ~40x slower than one); restored afterwards.
+    seed: drives the split, the initial weights and the batches.
+    """
+
+    steps: int = 1000
+    batch_size: int = 256
+    lr: float = 2e-3
+    warmup_steps: int = 50
+    final_lr_fraction: float = 0.05
+    weight_decay: float = 1e-4
+    empty_fraction: float = 0.1
+    contact_threshold_n: float = 1e-4
+    val_fraction: float = 0.1
+    eval_every: int = 100
+    max_eval_maps: int = 2048
+    torch_threads: int = 1
+    seed: int = field(default=0, metadata={DERIVED: "the stage derives it from params.yaml's top-level seed"})
+
+    def __post_init__(self) -> None:
+        for key in ("steps", "batch_size", "eval_every", "max_eval_maps", "torch_threads"):
+            if getattr(self, key) < 1:
+                raise ConfigError(f"tactile_ae.{key} must be >= 1, got {getattr(self, key)}")
+        if not 0.0 <= self.empty_fraction < 1.0:
+            raise ConfigError(f"tactile_ae.empty_fraction must be in [0, 1), got {self.empty_fraction}")
+        if self.lr <= 0 or not 0 <= self.final_lr_fraction <= 1 or self.warmup_steps < 0:
+            raise ConfigError("tactile_ae: need lr > 0, 0 <= final_lr_fraction <= 1, warmup_steps >= 0")
+
+
+@dataclass(frozen=True)
+class LSTMHandConfig:
+    """Shape of the LSTM hand policy.
+
+    window: frames of x_t the policy reads, the newest last (10 = 1/3 s at 30 Hz). At episode start the
+        window is padded by repeating the first frame, in training and at rollout alike.
+    hidden_size: LSTM hidden and cell size. num_layers: stacked LSTM layers.
+    head_hidden: width of the MLP head (hidden -> head_hidden -> GELU -> 12) on the last step's output;
+        0 = a linear head.
+    dropout: between stacked LSTM layers (only with num_layers > 1).
+    """
+
+    window: int = 10
+    hidden_size: int = 128
+    num_layers: int = 1
+    head_hidden: int = 128
+    dropout: float = 0.0
+
+    def __post_init__(self) -> None:
+        for key in ("window", "hidden_size", "num_layers"):
+            if getattr(self, key) < 1:
+                raise ConfigError(f"lstm_hand.{key} must be >= 1, got {getattr(self, key)}")
+        if self.head_hidden < 0 or not 0.0 <= self.dropout < 1.0:
+            raise ConfigError(f"lstm_hand: need head_hidden >= 0 and 0 <= dropout < 1, got {self}")
+
+
+@dataclass(frozen=True)
+class LSTMHandTrainConfig:
+    """How the LSTM hand policy is trained. One sample is the window ending at one frame.
+
+    epochs: passes over the training windows. batch_size: windows per step.
+    lr: AdamW peak learning rate, reached after warmup_steps of linear warmup, then a cosine decay to
+        lr * final_lr_fraction at the last step. weight_decay: AdamW weight decay.
+    grad_clip_norm: gradients are clipped to this global norm (LSTMs spike early); 0 = no clipping.
+    val_fraction: share of episodes held out, as whole episodes.
+    torch_threads: torch intra-op threads while training (two threads on this 2-core class of machine
+        ran ~40x slower than one); restored afterwards.
+    seed: drives the split, the initial weights and the batch order.
+    """
+
+    epochs: int = 20
+    batch_size: int = 256
+    lr: float = 2e-3
+    warmup_steps: int = 50
+    final_lr_fraction: float = 0.05
+    weight_decay: float = 1e-4
+    grad_clip_norm: float = 1.0
+    val_fraction: float = 0.1
+    torch_threads: int = 1
+    seed: int = field(default=0, metadata={DERIVED: "the stage derives it from params.yaml's top-level seed"})
+
+    def __post_init__(self) -> None:
+        for key in ("epochs", "batch_size", "torch_threads"):
+            if getattr(self, key) < 1:
+                raise ConfigError(f"lstm_hand.{key} must be >= 1, got {getattr(self, key)}")
+        if (
+            self.lr <= 0
+            or not 0 <= self.final_lr_fraction <= 1
+            or self.warmup_steps < 0
+            or self.grad_clip_norm < 0
+        ):
+            raise ConfigError(
+                "lstm_hand: need lr > 0, 0 <= final_lr_fraction <= 1, warmup_steps >= 0, grad_clip_norm >= 0"
+            )
 
 
 @dataclass(frozen=True)
@@ -177,11 +321,6 @@ class TeleopConfig:
         _check(self.stale_s > 0, "teleop.stale_s", "must be > 0", self.stale_s)
         _check(0 <= self.port < 65536, "teleop.port", "must be a UDP port (0..65535)", self.port)
 
-    def limits(self):  # -> pipeline.teleop.mapping.MappingLimits
-        from pipeline.teleop.mapping import MappingLimits
-
-        return MappingLimits(self.workspace_lo, self.workspace_hi, self.max_speed_m_s, self.max_angular_speed_rad_s)
-
 
 @dataclass(frozen=True)
 class TeleopDemoConfig:
@@ -223,6 +362,29 @@ class TeleopDemoConfig:
 
 
 @dataclass(frozen=True)
+class OperatorTimeModel:
+    """What the simulation does not measure: resets, re-attempts and fatigue. Assumptions, not calibrated on people;
+    the reasons for each default are in docs/operator_model.md."""
+
+    reset_s: float = 12.0  # a person puts the object(s) back and re-homes the arm between trajectories (~10-15 s)
+    retry_overhead_s: float = 6.0  # after a failure: back the arm off, re-open the hand, nudge the object back
+    max_attempts: int = 3  # attempts on one trajectory before the operator gives up on it and resets
+    fatigue_per_hour_per_dof: float = 0.005  # execution slows by this fraction per session hour per commanded DoF
+
+    def __post_init__(self) -> None:
+        for key in ("reset_s", "retry_overhead_s", "fatigue_per_hour_per_dof"):
+            value = getattr(self, key)
+            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value >= 0):
+                raise ConfigError(f"key 'operator_model.{key}': must be a finite number >= 0, got {value!r}")
+        m = self.max_attempts
+        if isinstance(m, bool) or not isinstance(m, numbers.Integral) or m < 1:
+            raise ConfigError(f"key 'operator_model.max_attempts': must be an integer >= 1, got {self.max_attempts!r}")
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
 class BenchConfig:
     """The simulation speed benchmark."""
 
@@ -246,153 +408,6 @@ class Params:
     teleop_demo: TeleopDemoConfig = field(default_factory=TeleopDemoConfig)
     operator_model: OperatorTimeModel = field(default_factory=OperatorTimeModel)
     bench: BenchConfig = field(default_factory=BenchConfig)
-
-
-# ---------------------------------------------------------------- loading
-
-
-class _ValueProblem(Exception):
-    def __init__(self, key: str, expected: str, value: Any) -> None:
-        self.key, self.expected, self.value = key, expected, value
-
-
-def _check(ok: bool, key: str, expected: str, value: Any) -> None:
-    if not ok:
-        raise ConfigError(f"key '{key}': {expected}, got {value!r}")
-
-
-def _check_ranges(cfg: Any, section: str, prefix: str = "") -> None:
-    """Every (low, high) tuple field of `cfg` (whose name starts with `prefix`) has low <= high."""
-    for f in dataclasses.fields(cfg):
-        value = getattr(cfg, f.name)
-        if f.name.startswith(prefix) and isinstance(value, tuple) and len(value) == 2:
-            _check(value[0] <= value[1], f"{section}.{f.name}", "must be [low, high] with low <= high", value)
-
-
-def _group(cfg: Any, prefix: str) -> dict[str, Any]:
-    """The fields of `cfg` named `<prefix>_<key>`, keyed by `<key>`."""
-    return {f.name.removeprefix(prefix + "_"): getattr(cfg, f.name) for f in dataclasses.fields(cfg) if f.name.startswith(prefix + "_")}
-
-
-def _type_name(tp: Any) -> str:
-    origin = get_origin(tp)
-    if origin is None:
-        return getattr(tp, "__name__", str(tp))
-    if origin is Literal:
-        return "one of " + ", ".join(repr(a) for a in get_args(tp))
-    if origin in (types.UnionType, typing.Union):
-        return " or ".join(_type_name(a) for a in get_args(tp))
-    args = ", ".join("..." if a is Ellipsis else _type_name(a) for a in get_args(tp))
-    return f"{getattr(origin, '__name__', origin)}[{args}]"
-
-
-def _convert(value: Any, tp: Any, key: str) -> Any:
-    """Check `value` against type `tp` and return it in that type (lists become tuples)."""
-    origin = get_origin(tp)
-    if dataclasses.is_dataclass(tp):
-        if not isinstance(value, dict):
-            raise _ValueProblem(key, f"a mapping for section {tp.__name__}", value)
-        return _build(tp, value, key)
-    if origin is Literal:
-        if value not in get_args(tp):
-            raise _ValueProblem(key, _type_name(tp), value)
-        return value
-    if origin in (types.UnionType, typing.Union):
-        for arg in get_args(tp):
-            try:
-                return _convert(value, arg, key)
-            except _ValueProblem:
-                continue
-        raise _ValueProblem(key, _type_name(tp), value)
-    if origin is tuple:
-        args = get_args(tp)
-        if not isinstance(value, (list, tuple)):
-            raise _ValueProblem(key, _type_name(tp), value)
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise _ValueProblem(key, f"{_type_name(tp)} ({len(args)} items)", value)
-        return tuple(_convert(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
-    if origin is dict:
-        kt, vt = get_args(tp)
-        if not isinstance(value, dict):
-            raise _ValueProblem(key, _type_name(tp), value)
-        return {_convert(k, kt, key): _convert(v, vt, f"{key}.{k}") for k, v in value.items()}
-    if tp is type(None):
-        if value is not None:
-            raise _ValueProblem(key, "null", value)
-        return None
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise _ValueProblem(key, "bool", value)
-        return value
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise _ValueProblem(key, "int", value)
-        return value
-    if tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise _ValueProblem(key, "float", value)
-        return float(value)
-    if tp is str:
-        if not isinstance(value, str):
-            raise _ValueProblem(key, "str", value)
-        return value
-    raise TypeError(f"config type {tp!r} at {key} is not supported by the loader")
-
-
-def _build(cls: type[T], raw: dict[str, Any], prefix: str) -> T:
-    hints = get_type_hints(cls)
-    # fields marked derived (e.g. a seed the stage derives from the top-level seed) are not params
-    names = [f.name for f in dataclasses.fields(cls) if DERIVED not in f.metadata]  # type: ignore[arg-type]
-    where = f"section '{prefix}'" if prefix else "the top level"
-    unknown = sorted(set(raw) - set(names))
-    if unknown:
-        key = f"{prefix}.{unknown[0]}" if prefix else unknown[0]
-        raise ConfigError(
-            f"unknown key '{key}' in {where}; allowed keys: {', '.join(names)}"
-        )
-    missing = [n for n in names if n not in raw]
-    if missing:
-        key = f"{prefix}.{missing[0]}" if prefix else missing[0]
-        raise ConfigError(
-            f"missing key '{key}' ({_type_name(hints[missing[0]])}) in {where}"
-        )
-    values = {}
-    for name in names:
-        key = f"{prefix}.{name}" if prefix else name
-        values[name] = _convert(raw[name], hints[name], key)
-    return cls(**values)
-
-
-def from_dict(cls: type[T], raw: dict[str, Any], source: str = "<dict>", prefix: str = "") -> T:
-    """Build dataclass `cls` from a mapping, strictly; errors name `source` and the key."""
-    try:
-        return _build(cls, raw, prefix)
-    except _ValueProblem as p:
-        raise ConfigError(
-            f"{source}: key '{p.key}': expected {p.expected}, got {p.value!r}"
-        ) from None
-    except ConfigError as e:
-        raise ConfigError(f"{source}: {e}") from None
-
-
-def read_yaml(path: str | Path) -> dict[str, Any]:
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{path}: params file not found")
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{path}: not valid YAML: {e}") from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping of sections at the top level, got {raw!r}")
-    return raw
-
-
-def load_params(path: str | Path = DEFAULT_PARAMS) -> Params:
-    """Load and validate the whole params file."""
-    return from_dict(Params, read_yaml(path), source=str(path))
 
 
 def replace(cfg: T, **changes: Any) -> T:

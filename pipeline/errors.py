@@ -17,7 +17,8 @@ class UnknownNameError(DexcopilotError, KeyError):
     def __init__(self, kind: str, name: object, known: list[str] | tuple[str, ...]) -> None:
         self.kind, self.name, self.known = kind, name, list(known)
         shown = ", ".join(map(str, self.known[:12])) + (" ..." if len(self.known) > 12 else "")
-        super().__init__(f"unknown {kind} {name!r}; known {kind}s: {shown}")
+        plural = kind[:-1] + "ies" if kind.endswith("y") else kind + "s"
+        super().__init__(f"unknown {kind} {name!r}; known {plural}: {shown}")
 
     def __str__(self) -> str:  # KeyError would repr() the message
         return str(self.args[0])

@@ -12,8 +12,9 @@ from typing import Any
 
 import yaml
 
-from pipeline.config import Params, from_dict, read_yaml
+from pipeline.config import Params
 from pipeline.errors import ConfigError
+from pipeline.params import from_dict, read_yaml
 
 PROFILES = Path("profiles")
 

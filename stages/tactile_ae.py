@@ -9,27 +9,27 @@ from __future__ import annotations
 import dataclasses
 import json
 
-from pipeline.policies.hand_data import HandFrames
+from pipeline.artifacts import write_curve, write_json
+from pipeline.data.read import open_dataset
+from pipeline.paths import HAND_DEMOS, TACTILE_AE_CURVE, TACTILE_AE_METRICS, TACTILE_AE_MODEL
+from pipeline.policies.hand_data import HandDims, HandFrames
 from pipeline.policies.tactile_ae_train import train_tactile_ae
 from pipeline.seeding import derive_seed
-from stages._common import load_lerobot, out, parse, write_curve
-from stages.hand_demos import DATASET, REPO_ID
-
-MODEL = "models/tactile_ae/encoder.pt"
-METRICS = "reports/tactile_ae/metrics.json"
-CURVE = "reports/tactile_ae/curve.csv"
+from pipeline.sim.hand import hand_spec
+from stages._common import parse
 
 
 def main() -> None:
     _, params = parse(__doc__)
     cfg = params.tactile_ae
-    frames = HandFrames.from_lerobot(load_lerobot(DATASET, REPO_ID), features=["tactile_raw"])
+    dims = HandDims.of(hand_spec(params.sim.hand))
+    frames = HandFrames.from_lerobot(open_dataset(HAND_DEMOS), dims, features=["tactile_raw"])
     train = dataclasses.replace(cfg.train, seed=derive_seed(params.seed, "tactile_ae"))
     result = train_tactile_ae(frames.tactile_raw, frames.episode_index, model=cfg.model, train=train)
-    result.encoder.save(out(MODEL))
-    write_curve(CURVE, result.curve)
+    result.encoder.save(TACTILE_AE_MODEL)
+    write_curve(TACTILE_AE_CURVE, result.curve)
     metrics = result.metrics() | {"frames": int(len(frames.episode_index)), "episodes": int(len(set(frames.episode_index.tolist())))}
-    out(METRICS).write_text(json.dumps(metrics, indent=2) + "\n")
+    write_json(TACTILE_AE_METRICS, metrics)
     print(json.dumps(metrics))
 
 

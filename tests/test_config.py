@@ -3,8 +3,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from pipeline.config import Params, load_params
+from pipeline.config import Params
 from pipeline.errors import ConfigError
+from pipeline.params import load_params
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -16,6 +16,7 @@ The command is clipped to each joint's range and never past the closed pose.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -37,7 +38,8 @@ class ForceAdaptiveParams:
 
 
 class ForceAdaptiveController:
-    """Hand controller: call `reset()` when the grasp starts, then `act()` every tick."""
+    """A HandPolicy (pipeline/control/slots.py): `reset()` when the grasp starts, then `act(obs)` every
+    tick; it reads `hand_qpos` and `tactile_raw`."""
 
     name = "force_adaptive"
 
@@ -61,12 +63,14 @@ class ForceAdaptiveController:
         self._hi = np.maximum(open_q, closed_q)
         self.reset()
 
-    def reset(self) -> None:
+    def reset(self, seed: int | None = None) -> None:
+        """Restart the thumb-lag clock (the controller draws nothing random: `seed` is unused)."""
         self.t = 0.0
 
-    def act(self, q_measured: np.ndarray, tactile_raw: np.ndarray) -> np.ndarray:
-        """(n_act,) joint targets from measured joints (n_act,) and raw tactile (5, R, C, 3)."""
-        f_z = tactile_raw[..., 0].reshape(len(self.hand.fingers), -1).sum(axis=1)  # (5,) N
+    def act(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        """(n_act,) joint targets from the measured joints `hand_qpos` (n_act,) and `tactile_raw` (5, R, C, 3)."""
+        q_measured = obs["hand_qpos"]
+        f_z = obs["tactile_raw"][..., 0].reshape(len(self.hand.fingers), -1).sum(axis=1)  # (5,) N
         scale = np.asarray(self.params.finger_scale)[self._finger_of]
         step = self.params.q0 * scale * np.exp(-self.params.k * f_z[self._finger_of])
         step = np.where(self._is_thumb & (self.t < self.params.thumb_lag_s), 0.0, step)
@@ -82,6 +86,11 @@ def _finger_index(hand: HandSpec, joint: str) -> int:
         if any(j.name == joint for s in f.segments for j in s.joints):
             return i
     raise KeyError(f"joint {joint!r} belongs to no finger of hand {hand.name}")
+
+
+def make_policy(hand: HandSpec, dt: float, seed: int = 0, params: ForceAdaptiveParams | None = None) -> ForceAdaptiveController:
+    """Registry factory (`force_adaptive`): the controller with `params` (default settings if None)."""
+    return ForceAdaptiveController(hand, params or ForceAdaptiveParams(), dt)
 
 
 def sample_params(rng: np.random.Generator, ranges: dict[str, tuple[float, float]], n_fingers: int = 5) -> ForceAdaptiveParams:

@@ -23,6 +23,7 @@ from typing import IO, Any
 
 import numpy as np
 
+from pipeline.artifacts import json_default
 from pipeline.data.schema import DatasetSchema, Source
 from pipeline.errors import DatasetError
 
@@ -38,7 +39,8 @@ class EpisodeMeta:
     order); source: a `Source` label (`controller`, `teleop`, ...); task: the language instruction
     stored on every frame; success: the episode's headline success (e.g. the grasp held);
     signals: every success signal by name (`SuccessSignals.as_dict()`); params: the controller or
-    operator parameters that produced the episode; seed: the env reset seed.
+    operator parameters that produced the episode; seed: the env reset seed; events: where control
+    of the arm changed hands (an operator's takeover from a policy, a hand-back), by frame.
     """
 
     index: int
@@ -49,6 +51,7 @@ class EpisodeMeta:
     success: bool
     signals: dict[str, bool | float] = field(default_factory=dict)
     params: dict[str, Any] = field(default_factory=dict)
+    events: list[dict[str, Any]] = field(default_factory=list)  # control changes: {"frame", "t_s", "event"}
 
     def __post_init__(self) -> None:
         if not isinstance(self.index, int) or self.index < 0:
@@ -211,18 +214,6 @@ class EpisodeStore:
         if raw.get("store_format") != STORE_FORMAT:
             raise DatasetError(f"{path}: store format {raw.get('store_format')!r}, this code reads {STORE_FORMAT}")
         return raw
-
-
-def json_default(value: Any) -> Any:
-    """`json.dumps(default=...)`: numpy scalars/arrays and paths in params or signals -> plain JSON
-    values (tuples become lists, as JSON has no tuples)."""
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, Path):
-        return str(value)
-    raise TypeError(f"episode metadata value {value!r} of type {type(value).__name__} is not JSON serialisable")
 
 
 def _atomic_write(path: Path, write: Callable[[IO[bytes]], object]) -> None:

@@ -18,11 +18,12 @@ import json
 import os
 import shutil
 import subprocess
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-from pipeline.data.episodes import EpisodeStore, json_default
+from pipeline.artifacts import json_default
+from pipeline.data.episodes import EpisodeStore
 from pipeline.data.schema import DatasetSchema, Source
 from pipeline.errors import DatasetError
 
@@ -41,11 +42,13 @@ def write_lerobot_dataset(
     card_info: Mapping[str, Any] | None = None,
     *,
     progress: bool = True,
+    check: Callable[[Path], object] | None = None,
 ) -> Path:
     """Write every finished episode of `store`, in staged-index order, as a LeRobot dataset at `out_root`.
 
-    Any previous `out_root` is replaced only once the new dataset is complete (it is built in a
-    sibling `.<name>.partial` folder). The same staged episodes give byte-identical parquet files.
+    The dataset is built in a sibling `.<name>.partial` folder; `check(folder)` (e.g. validation) runs
+    on it there, and any previous `out_root` is replaced only once it is complete and checked, so a
+    failure leaves the previous dataset in place. The same staged episodes give byte-identical parquet files.
     card_info: what produced the data, shown in the card and `meta/dexcopilot.json`: `description`
     (str), `params` (the stage's params section), `license`, `simulated` (default True: the card
     says teleop/operator episodes come from a simulated operator) and any other JSON-able keys.
@@ -79,6 +82,9 @@ def write_lerobot_dataset(
         meta |= {**summary, "card_info": card}
         (staging / DATASET_META).write_text(json.dumps(meta, indent=2, sort_keys=True, default=json_default) + "\n")
         _write_card(staging, ds.meta.info, schema, summary, card, version, repo_id)
+        ds = None
+        if check is not None:
+            check(staging)
     except BaseException:
         if ds is not None:  # close LeRobot's writers now, or their finalizers write into staging later
             with contextlib.suppress(Exception):

@@ -1,34 +1,26 @@
-"""Reads a session log (MCAP, pipeline/teleop/recorder.py) back: LeRobot-ready 30 Hz frames, VR samples, metadata.
+"""Converts a session log (MCAP) into LeRobot-ready 30 Hz frames of the arm_hand schema, causally.
 
-`python -m pipeline.data.mcap_convert LOG --info` prints the log's channels, message counts, times
-and metadata records. docs/session_logs.md describes the topics and the time synchronisation.
+docs/session_logs.md describes the topics and the time synchronisation; pipeline/sessionlog/reader.py
+reads the log itself.
 """
 
 from __future__ import annotations
 
-import argparse
 import base64
-import json
-import struct
-import sys
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import zstandard
-from mcap.exceptions import EndOfFile, McapError
-from mcap.reader import SeekingReader
-from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import CRCValidationError, StreamReader
 
+from pipeline.data.episodes import EpisodeStore
 from pipeline.data.schema import (
     ACTION,
     ARM_SOURCE,
     HAND_SOURCE,
     INTERVENTION,
     OBS_EFFORT,
+    OBS_IMAGES_PREFIX,
     OBS_STATE,
     OBS_TACTILE_FORCE,
     OBS_TACTILE_RAW,
@@ -36,166 +28,31 @@ from pipeline.data.schema import (
     DatasetSchema,
 )
 from pipeline.errors import DatasetError
-from pipeline.teleop.messages import Buttons, VRSample
-from pipeline.teleop.log_format import (
+from pipeline.sessionlog.format import (
     ARM_ACTION,
     ARM_STATE,
     CAMERA_PREFIX,
     HAND_COMMAND,
     HAND_STATE,
     LABELS,
-    SESSION_RECORD,
-    SUMMARY_RECORD,
     TACTILE_FORCE,
     TACTILE_RAW,
     TACTILE_SLIP,
-    VR_INPUT,
-    VR_POSE,
-    VR_STATUS,
     image_from_png,
-    pose_from_message,
     tensor_from_message,
 )
+from pipeline.sessionlog.reader import SessionLog, Stream, load_log, log_metadata
 
 SYNC_MODES = ("previous", "interpolate")
-IMAGE_KEY_PREFIX = "observation.images."
 # A frame is the tick (/labels stamp) nearest its nominal time t0 + k/fps when one lies within this
 # fraction of a frame period: a loop's clock drifts from the nominal grid (t = round(t + 1/30, 9)
 # loses 1/3 ns a tick) and jitters, and a strict "previous" at a nominal time a hair before its tick
 # would take the tick before it. Where no tick is that close (a stall), the frame keeps its nominal time.
 SNAP_FRACTION = 0.25
-# what reading a cut-off record raises (a short read, then garbage lengths, compressed data or strings)
-_TRUNCATED = (EndOfFile, struct.error, zstandard.ZstdError, UnicodeDecodeError)
-
-
-@dataclass
-class _Stream:
-    """One channel's messages in log-time order (stable: equal stamps keep their write order)."""
-
-    topic: str
-    schema: str
-    metadata: dict[str, str]
-    times: np.ndarray  # (N,) int64 log_time, ns of session time
-    data: list[bytes]
-    _decoded: list[dict[str, Any]] | None = field(default=None, repr=False)
-
-    @property
-    def rate_hz(self) -> float:
-        """The stream's declared rate (channel metadata), else its median rate; 0 if unknown."""
-        if "rate_hz" in self.metadata:
-            return float(self.metadata["rate_hz"])
-        gaps = np.diff(self.times)
-        return 1e9 / float(np.median(gaps)) if gaps.size and np.median(gaps) > 0 else 0.0
-
-    def message(self, i: int) -> dict[str, Any]:
-        return self.messages()[i] if self._decoded is not None else json.loads(self.data[i])
-
-    def messages(self) -> list[dict[str, Any]]:
-        if self._decoded is None:
-            self._decoded = [json.loads(d) for d in self.data]
-        return self._decoded
-
-
-@dataclass
-class _Log:
-    path: Path
-    streams: dict[str, _Stream]
-    records: dict[str, dict[str, str]]  # metadata records by name
-    truncated: bool
-
-    def stream(self, topic: str, needed_for: str) -> _Stream:
-        if topic not in self.streams:
-            raise DatasetError(
-                f"{self.path}: session log has no channel {topic!r} (needed for {needed_for}); "
-                f"its channels: {', '.join(sorted(self.streams)) or 'none'}"
-            )
-        return self.streams[topic]
-
-
-def _load(path: Path, keep: Callable[[str], bool] = lambda topic: True) -> _Log:
-    """Read the whole log linearly (so a log cut off by a crash still reads up to its last whole chunk);
-    message bytes are kept only for topics where `keep(topic)`."""
-    path = Path(path)
-    if not path.is_file():
-        raise DatasetError(f"{path}: no such session log")
-    schemas: dict[int, str] = {}
-    channels: dict[int, Channel] = {}
-    messages: dict[int, list[tuple[int, bytes]]] = {}
-    records: dict[str, dict[str, str]] = {}
-    truncated, n_records = False, 0
-    with open(path, "rb") as f:
-        try:
-            for rec in StreamReader(f, validate_crcs=True).records:
-                n_records += 1
-                if isinstance(rec, Schema):
-                    schemas[rec.id] = rec.name
-                elif isinstance(rec, Channel):
-                    channels[rec.id] = rec
-                elif isinstance(rec, Message):
-                    if rec.channel_id in channels and keep(channels[rec.channel_id].topic):
-                        messages.setdefault(rec.channel_id, []).append((rec.log_time, rec.data))
-                elif isinstance(rec, Metadata):
-                    records[rec.name] = dict(rec.metadata)
-        except CRCValidationError as e:  # before _TRUNCATED: a whole chunk whose bytes changed
-            raise DatasetError(f"{path}: corrupt session log ({e})") from None
-        except _TRUNCATED:
-            if n_records == 0:
-                raise DatasetError(f"{path}: not an MCAP file (empty or cut off before its header)") from None
-            truncated = True
-        except McapError as e:  # bad magic, a garbage record
-            raise DatasetError(f"{path}: not an MCAP file, or a corrupt one ({e})") from None
-    streams = {}
-    for cid, ch in channels.items():
-        rows = messages.get(cid, [])
-        times = np.array([t for t, _ in rows], dtype=np.int64)
-        order = np.argsort(times, kind="stable")
-        streams[ch.topic] = _Stream(
-            ch.topic, schemas.get(ch.schema_id, ""), dict(ch.metadata), times[order], [rows[i][1] for i in order]
-        )
-    return _Log(path, streams, records, truncated)
-
-
-def _parse_record(raw: dict[str, str]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in raw.items():
-        try:
-            out[k] = json.loads(v)
-        except json.JSONDecodeError:  # a record not written by the recorder: keep its text
-            out[k] = v
-    return out
-
-
-def _metadata(log: _Log) -> dict[str, Any]:
-    if SESSION_RECORD not in log.records:
-        raise DatasetError(
-            f"{log.path}: session log has no {SESSION_RECORD!r} metadata record; was it written by SessionRecorder?"
-        )
-    # no "summary" record: the session was not closed (crash); the log still reads
-    summary = _parse_record(log.records.get(SUMMARY_RECORD, {}))
-    return {"session": _parse_record(log.records[SESSION_RECORD]), "summary": summary}
-
-
-def session_metadata(path: Path) -> dict[str, Any]:
-    """{"session": ..., "summary": ...}: the two metadata records, values parsed back from JSON. The summary
-    is {} for a session that was never closed; both carry the recorder's own `log.*` keys."""
-    path = Path(path)
-    if path.is_file():
-        try:  # a closed log indexes its metadata: read just those records, not every chunk
-            with open(path, "rb") as f:
-                reader = SeekingReader(f)
-                summary = reader.get_summary()
-                if summary is not None and summary.metadata_indexes:
-                    records = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-                    return _metadata(_Log(path, {}, records, truncated=False))
-        except (*_TRUNCATED, McapError, OSError, ValueError):
-            pass  # no usable footer (a crash, or not an MCAP): read the log linearly below, which says why
-    return _metadata(_load(path, keep=lambda topic: False))
-
-
 # ---------------------------------------------------------------- time synchronisation
 
 
-def _frame_clock(labels: _Stream, fps: float, path: Path) -> np.ndarray:
+def _frame_clock(labels: Stream, fps: float, path: Path) -> np.ndarray:
     """(T,) int64 frame times, ns: t0 + k/fps from the first /labels stamp to the last, each replaced by
     the tick nearest it when that is within SNAP_FRACTION of a period (see there)."""
     if labels.times.size == 0:
@@ -214,7 +71,7 @@ def _frame_clock(labels: _Stream, fps: float, path: Path) -> np.ndarray:
     return np.where(np.abs(ticks - nominal) <= snap, ticks, nominal)
 
 
-def _previous(stream: _Stream, frame_ns: np.ndarray, path: Path) -> np.ndarray:
+def _previous(stream: Stream, frame_ns: np.ndarray, path: Path) -> np.ndarray:
     """(T,) index of each frame's latest message with log_time <= the frame time (integer ns)."""
     idx = np.searchsorted(stream.times, frame_ns, side="right") - 1
     if (idx < 0).any():
@@ -227,7 +84,7 @@ def _previous(stream: _Stream, frame_ns: np.ndarray, path: Path) -> np.ndarray:
     return idx
 
 
-def _interpolate(stream: _Stream, values: np.ndarray, frame_ns: np.ndarray, path: Path) -> np.ndarray:
+def _interpolate(stream: Stream, values: np.ndarray, frame_ns: np.ndarray, path: Path) -> np.ndarray:
     """Causal linear interpolation: each frame evaluates the stream at (frame time - one stream period)
     between the messages around that instant, using only messages stamped <= the frame time; where
     the later neighbour is stamped after the frame time (a gap) it holds the earlier one, and before
@@ -249,7 +106,7 @@ def _interpolate(stream: _Stream, values: np.ndarray, frame_ns: np.ndarray, path
 # ---------------------------------------------------------------- frames
 
 
-def _field(stream: _Stream, name: str, path: Path) -> np.ndarray:
+def _field(stream: Stream, name: str, path: Path) -> np.ndarray:
     """(N, n) float64 of a JSON number-array field of every message."""
     try:
         return np.array([m[name] for m in stream.messages()], dtype=np.float64).reshape(len(stream.data), -1)
@@ -257,7 +114,7 @@ def _field(stream: _Stream, name: str, path: Path) -> np.ndarray:
         raise DatasetError(f"{path}: stream {stream.topic!r}: field {name!r} is missing or ragged ({e})") from None
 
 
-def _names(stream: _Stream, prefix: str, path: Path) -> list[str]:
+def _names(stream: Stream, prefix: str, path: Path) -> list[str]:
     if not stream.data:
         raise DatasetError(f"{path}: stream {stream.topic!r} has no messages")
     return [prefix + n for n in stream.message(0)["name"]]
@@ -266,10 +123,10 @@ def _names(stream: _Stream, prefix: str, path: Path) -> list[str]:
 class _Converter:
     """Builds one feature at a time from the log on the frame clock, in the chosen sync mode."""
 
-    def __init__(self, log: _Log, frame_ns: np.ndarray, sync: str) -> None:
+    def __init__(self, log: SessionLog, frame_ns: np.ndarray, sync: str) -> None:
         self.log, self.frame_ns, self.sync = log, frame_ns, sync
 
-    def numeric(self, topic: str, values: Callable[[_Stream], np.ndarray], key: str) -> np.ndarray:
+    def numeric(self, topic: str, values: Callable[[Stream], np.ndarray], key: str) -> np.ndarray:
         s = self.log.stream(topic, key)
         v = values(s)
         if self.sync == "interpolate":
@@ -280,7 +137,7 @@ class _Converter:
         return self.numeric(topic, lambda s: _field(s, name, self.log.path), key)
 
     def tensor(self, topic: str, key: str) -> np.ndarray:
-        def values(s: _Stream) -> np.ndarray:
+        def values(s: Stream) -> np.ndarray:
             try:
                 return np.stack([tensor_from_message(m) for m in s.messages()])
             except (KeyError, ValueError) as e:
@@ -333,17 +190,17 @@ def session_frames(
       after the frame time is never used (the earlier one is held). This adds one period of latency to
       every interpolated stream (33 ms for the 30 Hz ones, which "previous" takes exactly at their tick),
       while images and labels still take "previous" at the frame time.
-    Returns (frames, metadata): metadata has "session" and "summary" (see `session_metadata`), "fps",
+    Returns (frames, metadata): metadata has "session" and "summary" (see `pipeline.sessionlog.reader.session_metadata`), "fps",
     "sync", "n_frames", "start_s", "end_s", "frame_times_s" (session s), "truncated" (the log was cut off).
     Raises DatasetError for a missing or non-MCAP file, a missing channel, or names differing from the schema.
     """
     if sync not in SYNC_MODES:
         raise DatasetError(f"unknown sync mode {sync!r}; known: {', '.join(SYNC_MODES)}")
-    cams = [k.removeprefix(IMAGE_KEY_PREFIX) for k in schema.keys if k.startswith(IMAGE_KEY_PREFIX)]
+    cams = [k.removeprefix(OBS_IMAGES_PREFIX) for k in schema.keys if k.startswith(OBS_IMAGES_PREFIX)]
     wanted = {ARM_STATE, HAND_STATE, ARM_ACTION, HAND_COMMAND, TACTILE_RAW, TACTILE_FORCE, TACTILE_SLIP, LABELS}
     wanted |= {CAMERA_PREFIX + c for c in cams}
-    log = _load(path, keep=wanted.__contains__)
-    meta = _metadata(log)
+    log = load_log(path, keep=wanted.__contains__)
+    meta = log_metadata(log)
     frame_ns = _frame_clock(log.stream(LABELS, "the frame clock"), fps, log.path)
     c = _Converter(log, frame_ns, sync)
     builders: dict[str, Callable[[], np.ndarray]] = {
@@ -370,8 +227,8 @@ def session_frames(
             c.check_names(schema, key, parts)
     frames: dict[str, np.ndarray] = {}
     for f in schema.features:
-        if f.key.startswith(IMAGE_KEY_PREFIX):
-            frames[f.key] = c.image(f.key.removeprefix(IMAGE_KEY_PREFIX), f.key)
+        if f.key.startswith(OBS_IMAGES_PREFIX):
+            frames[f.key] = c.image(f.key.removeprefix(OBS_IMAGES_PREFIX), f.key)
         elif f.key in builders:
             a = builders[f.key]()
             frames[f.key] = a if f.dtype == "int64" else a.astype(np.float32)
@@ -385,83 +242,18 @@ def session_frames(
     return frames, meta
 
 
-# ---------------------------------------------------------------- VR samples
 
 
-def read_vr_samples(path: Path) -> list[tuple[float, VRSample | None]]:
-    """Every recorded VR tick in log order: (session time s, the sample, or None where the loop's watchdog
-    found no fresh sample). Pose and buttons come back exactly as recorded (pose [x, y, z, qw, qx, qy, qz])."""
-    log = _load(path, keep={VR_STATUS, VR_INPUT, VR_POSE}.__contains__)
-    status = log.stream(VR_STATUS, "the VR ticks")
-    inputs, poses = log.stream(VR_INPUT, "the VR samples"), log.stream(VR_POSE, "the VR samples")
-    fresh = sum(not m["stale"] for m in status.messages())
-    if not log.truncated and not len(inputs.data) == len(poses.data) == fresh:
-        raise DatasetError(
-            f"{path}: {VR_STATUS} has {fresh} fresh ticks but {VR_INPUT} {len(inputs.data)} and {VR_POSE} "
-            f"{len(poses.data)} messages"
-        )
-    out: list[tuple[float, VRSample | None]] = []
-    k = 0
-    for i, st in enumerate(status.messages()):
-        t_ns = int(status.times[i])
-        if st["stale"]:
-            out.append((t_ns / 1e9, None))
-            continue
-        if k >= min(len(inputs.data), len(poses.data)):
-            break  # a truncated log: its last tick's sample was lost
-        if not inputs.times[k] == poses.times[k] == t_ns:
-            raise DatasetError(f"{path}: VR sample {k} is stamped {inputs.times[k]} ns ({VR_INPUT}), "
-                               f"{poses.times[k]} ns ({VR_POSE}) but its tick {t_ns} ns")  # fmt: skip
-        m = inputs.message(k)
-        hand = None if m["hand"] is None else np.asarray(m["hand"], dtype=np.float64)
-        buttons = Buttons(engage=bool(m["engage"]), release=bool(m["release"]))
-        pose = pose_from_message(poses.message(k))
-        sample = VRSample(t=float(m["t_sender"]), seq=int(m["seq"]), pose=pose, buttons=buttons, hand=hand)
-        out.append((t_ns / 1e9, sample))
-        k += 1
-    return out
-
-
-# ---------------------------------------------------------------- CLI
-
-
-def describe(path: Path) -> str:
-    """A human summary of a log: channels (schema, count, time span, rate), metadata records, size."""
-    log = _load(path)
-    size = Path(path).stat().st_size
-    lines = [f"{path}: {size} bytes" + (" (TRUNCATED: the session was not closed)" if log.truncated else "")]
-    spans = [s.times for s in log.streams.values() if s.times.size]
-    if spans:
-        t0, t1 = min(int(t[0]) for t in spans), max(int(t[-1]) for t in spans)
-        dur = (t1 - t0) / 1e9
-        rate = f", {size / dur:.0f} bytes/s" if dur > 0 else ""
-        lines.append(f"session {t0 / 1e9:.3f} .. {t1 / 1e9:.3f} s ({dur:.3f} s){rate}")
-    lines.append(f"{'topic':24} {'schema':26} {'count':>7} {'first s':>10} {'last s':>10} {'rate Hz':>8}")
-    for topic in sorted(log.streams):
-        s = log.streams[topic]
-        n = s.times.size
-        first = f"{s.times[0] / 1e9:.3f}" if n else "-"
-        last = f"{s.times[-1] / 1e9:.3f}" if n else "-"
-        rate = f"{(n - 1) / ((s.times[-1] - s.times[0]) / 1e9):.1f}" if n > 1 and s.times[-1] > s.times[0] else "-"
-        lines.append(f"{topic:24} {s.schema:26} {n:>7} {first:>10} {last:>10} {rate:>8}")
-    for name, rec in log.records.items():
-        lines.append(f"metadata {name!r}:")
-        lines += [f"  {k} = {v}" for k, v in sorted(rec.items())]
-    return "\n".join(lines)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m pipeline.data.mcap_convert", description=__doc__)
-    p.add_argument("log", type=Path, help="a session log (.mcap) written by SessionRecorder")
-    p.add_argument("--info", action="store_true", help="print channels, counts, durations and metadata (the default)")
-    args = p.parse_args(argv)
-    try:
-        print(describe(args.log))
-    except DatasetError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+def check_roundtrip(store: EpisodeStore, log_of: Callable[[int], Path], schema: DatasetSchema, fps: float) -> dict[str, Any]:
+    """Convert every staged episode's session log (`log_of(index)`) back to frames: they must equal
+    the frames the recorder staged, exactly. Raises DatasetError naming the episodes that differ."""
+    checked, bad = 0, []
+    for index in store.done_indices():
+        staged = store.load(index).frames
+        converted, _ = session_frames(log_of(index), schema, fps=fps, sync="previous")
+        checked += 1
+        if not (set(staged) == set(converted) and all(np.array_equal(staged[k], converted[k]) for k in staged)):
+            bad.append(index)
+    if bad:
+        raise DatasetError(f"{store.root}: the MCAP logs of episodes {bad[:10]} do not convert back to the recorded frames")
+    return {"checked": checked, "identical": checked, "sync": "previous"}

@@ -4,11 +4,13 @@ A schema is built from feature builders (joint vectors, tactile, cameras, proven
 by the hand's joint names and taxel layout, so another hand or a new dataset is one more function.
 `DatasetSchema.lerobot_features()` is what `LeRobotDataset.create(features=...)` takes.
 
-Provenance: every frame records which source produced its hand action as an int64 code of `Source`
-in `provenance.hand_source`. It is deliberately not under `action.`: LeRobot's
+Provenance: every frame records which source produced its arm and hand actions as int64 codes of
+`Source` (`provenance.arm_source`, `provenance.hand_source`) and whether the operator had taken
+over from a policy (`provenance.intervention`). It is deliberately not under `action.`: LeRobot's
 `dataset_to_policy_features` turns every key starting with `action` into a policy output, and
-every key starting with `observation` into a policy input, so provenance lives under its own prefix
-(later `provenance.arm_source` and `provenance.intervention` join it).
+every key starting with `observation` into a policy input, so provenance lives under its own prefix.
+
+This module is layer 0 (pipeline/layers.py): feature keys are spelled here and nowhere else.
 """
 
 from __future__ import annotations
@@ -16,14 +18,10 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pipeline.errors import DatasetError
-
-if TYPE_CHECKING:
-    from pipeline.sim.hands.spec import HandSpec
 
 # Bump when a feature of any schema below changes (key, dtype, shape, names, unit or meaning).
 SCHEMA_VERSION = 1
@@ -37,10 +35,13 @@ OBS_EFFORT = "observation.effort"
 OBS_TACTILE_RAW = "observation.tactile.raw"
 OBS_TACTILE_FORCE = "observation.tactile.force"
 OBS_TACTILE_SLIP = "observation.tactile.slip"
+OBS_TACTILE_LATENT = "observation.tactile.latent"  # (tips, 128) autoencoder latents f^{tac-s} (models/tactile_ae)
+OBS_IMAGES_PREFIX = "observation.images."
 ACTION = "action"
-HAND_SOURCE = "provenance.hand_source"
-ARM_SOURCE = "provenance.arm_source"
-INTERVENTION = "provenance.intervention"
+PROVENANCE_PREFIX = "provenance."
+HAND_SOURCE = PROVENANCE_PREFIX + "hand_source"
+ARM_SOURCE = PROVENANCE_PREFIX + "arm_source"
+INTERVENTION = PROVENANCE_PREFIX + "intervention"
 # LeRobot fills these itself (add_frame / save_episode); a schema may not declare them.
 LEROBOT_RESERVED = ("task", "timestamp", "frame_index", "episode_index", "index", "task_index")
 TAXEL_COMPONENTS = ("normal", "shear_1", "shear_2")  # taxel frame; shear_1 runs proximal -> distal
@@ -197,10 +198,23 @@ def tactile_features(fingers: Sequence[str], rows: int, cols: int) -> tuple[Feat
     )  # fmt: skip
 
 
+def image_key(camera: str) -> str:
+    """`wrist` -> `observation.images.wrist`."""
+    return OBS_IMAGES_PREFIX + camera
+
+
+def tactile_latent_feature(fingers: Sequence[str], latent_dim: int) -> FeatureSpec:
+    """`observation.tactile.latent`: (n_tips, latent_dim) float32, the tactile autoencoder's f^{tac-s}."""
+    return FeatureSpec(
+        OBS_TACTILE_LATENT, "float32", (len(fingers), latent_dim), ("finger", "latent"), "1",
+        f"spatial tactile latent per fingertip ({', '.join(fingers)}) from the tactile autoencoder",
+    )  # fmt: skip
+
+
 def camera_feature(camera: str, height: int, width: int, video: bool = True) -> FeatureSpec:
     """An RGB camera `observation.images.<camera>`: (H, W, 3) uint8, stored as video or PNG images."""
     return FeatureSpec(
-        f"observation.images.{camera}", "video" if video else "image", (height, width, 3),
+        image_key(camera), "video" if video else "image", (height, width, 3),
         ("height", "width", "channels"), "rgb", f"camera '{camera}' RGB image",
     )  # fmt: skip
 
@@ -209,7 +223,7 @@ def source_feature(part: str) -> FeatureSpec:
     """`provenance.<part>_source`: (1,) int64 `Source` code of who produced this frame's `part` action."""
     codes = ", ".join(f"{s.value}={s.label}" for s in Source)
     return FeatureSpec(
-        f"provenance.{part}_source", "int64", (1,), None, "enum", f"source of the {part} action ({codes})"
+        f"{PROVENANCE_PREFIX}{part}_source", "int64", (1,), None, "enum", f"source of the {part} action ({codes})"
     )
 
 
@@ -243,11 +257,6 @@ def hand_demos_schema(
     )
 
 
-def hand_demos_schema_for(hand: HandSpec) -> DatasetSchema:
-    """`hand_demos_schema` for a hand model of pipeline/sim/hands (e.g. `hand_spec("xhand")`)."""
-    return hand_demos_schema([a.joint for a in hand.actuators], hand.finger_names, (hand.pad.rows, hand.pad.cols))
-
-
 def arm_hand_schema(
     arm_joints: Sequence[str], hand_joints: Sequence[str], fingers: Sequence[str], cameras: Sequence[str],
     image_hw: tuple[int, int], taxel_grid: tuple[int, int] = (10, 12), video: bool = True,
@@ -277,13 +286,4 @@ def arm_hand_schema(
             source_feature("hand"),
             intervention_feature(),
         ),
-    )
-
-
-def arm_hand_schema_for(hand: HandSpec, cameras: Sequence[str], image_hw: tuple[int, int], video: bool = True) -> DatasetSchema:
-    """`arm_hand_schema` for the UR3e and a hand model of pipeline/sim/hands."""
-    from pipeline.sim.ur3e_constants import JOINTS
-
-    return arm_hand_schema(
-        JOINTS, [a.joint for a in hand.actuators], hand.finger_names, cameras, image_hw, (hand.pad.rows, hand.pad.cols), video
     )

@@ -16,7 +16,7 @@ import numpy as np
 
 from pipeline.data.episodes import EpisodeMeta
 from pipeline.data.lerobot_writer import DATASET_META, EPISODES_META, episode_summary
-from pipeline.data.schema import DatasetSchema, FeatureSpec, Source
+from pipeline.data.schema import PROVENANCE_PREFIX, DatasetSchema, FeatureSpec, Source
 from pipeline.errors import DatasetError
 
 TIMESTAMP_TOLERANCE_S = 1e-4  # LeRobot's own default `tolerance_s`
@@ -178,7 +178,7 @@ def _check_values(where: str, rows: Mapping[str, np.ndarray], n: int, fps: int, 
 
 
 def _is_source_key(key: str) -> bool:
-    return key.startswith("provenance.") and key.endswith("_source")
+    return key.startswith(PROVENANCE_PREFIX) and key.endswith("_source")
 
 
 def _expect(where: str, key: str, got: np.ndarray, expected: np.ndarray) -> None:

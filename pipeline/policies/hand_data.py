@@ -1,5 +1,8 @@
 """Hand-copilot training data as numpy arrays, and what the tactile autoencoder and LSTM trainers share.
 
+Sizes (joints, fingertips, taxel grid) come from the hand's HandSpec through `HandDims`, so the same
+code trains on Xhand (12 joints) and coupled6 (6 joints).
+
 The tactile autoencoder and the vision-free LSTM train on plain arrays (one row per 30 Hz frame, with
 its episode index); `HandFrames.from_lerobot` is the thin adapter from a LeRobot v3 dataset. Splits are
 always by whole episode, so held-out numbers never see a frame of a training episode. Checkpoints of both
@@ -19,16 +22,38 @@ import torch
 from pipeline.data.schema import ACTION, OBS_EFFORT, OBS_STATE, OBS_TACTILE_FORCE, OBS_TACTILE_RAW
 from pipeline.errors import DatasetError, DexcopilotError
 from pipeline.seeding import rng
+from pipeline.sim.hands.spec import HandSpec
 
-# Feature keys live in the data layer's schema (one home); the latent key is spelled as in
-# pipeline/policies/dexvla/features.py, which this module does not import (it pulls in all of LeRobot).
-OBS_TACTILE_LATENT = "observation.tactile.latent"  # (5, 128) float32: autoencoder latents, f^{tac-s}
-
-N_HAND_JOINTS = 12
-N_FINGERTIPS = 5
-from pipeline.policies.hand_configs import TAXEL_COLS, TAXEL_ROWS  # noqa: E402  (one home for the grid)
 TAXEL_AXES = 3  # normal, shear_1, shear_2
-TAXEL_SHAPE = (N_FINGERTIPS, TAXEL_ROWS, TAXEL_COLS, TAXEL_AXES)
+
+
+@dataclass(frozen=True)
+class HandDims:
+    """The sizes a hand-copilot model is built for, read from a HandSpec (Xhand: 12 joints, 5 tips, 10 x 12)."""
+
+    n_joints: int  # actuated hand joints (state, effort and action width)
+    n_tips: int  # tactile fingertips
+    rows: int  # taxel rows per pad, proximal -> distal
+    cols: int  # taxel columns per pad
+
+    @classmethod
+    def of(cls, hand: HandSpec) -> HandDims:
+        return cls(hand.n_actuators, len(hand.fingers), hand.pad.rows, hand.pad.cols)
+
+    @property
+    def taxel_shape(self) -> tuple[int, int, int, int]:
+        """(n_tips, rows, cols, 3): one frame of raw tactile."""
+        return (self.n_tips, self.rows, self.cols, TAXEL_AXES)
+
+    @property
+    def map_shape(self) -> tuple[int, int, int]:
+        """(rows, cols, 3): one fingertip's taxel map."""
+        return (self.rows, self.cols, TAXEL_AXES)
+
+    def field_shapes(self) -> dict[str, tuple[int, ...]]:
+        """Per-frame shape of each HandFrames field."""
+        n = (self.n_joints,)
+        return {"state": n, "effort": n, "tactile_raw": self.taxel_shape, "tactile_force": (self.n_tips, 3), "action": n}
 
 
 class InputShapeError(DexcopilotError, ValueError):
@@ -77,24 +102,17 @@ _FIELD_KEYS = {  # HandFrames field -> dataset key
     "tactile_force": OBS_TACTILE_FORCE,
     "action": ACTION,
 }
-_FIELD_SHAPES: dict[str, tuple[int, ...]] = {
-    "state": (N_HAND_JOINTS,),
-    "effort": (N_HAND_JOINTS,),
-    "tactile_raw": TAXEL_SHAPE,
-    "tactile_force": (N_FINGERTIPS, 3),
-    "action": (N_HAND_JOINTS,),
-}
-
-
 @dataclass(frozen=True)
 class HandFrames:
     """N frames in episode order (frames of one episode contiguous, in time order); absent features are None.
 
-    episode_index: (N,) int64. state: (N, 12) rad. effort: (N, 12) N m. tactile_raw: (N, 5, 10, 12, 3) N.
-    tactile_force: (N, 5, 3) N. action: (N, 12) rad. All float arrays are float32.
+    For a hand of `dims` (Xhand shown): episode_index: (N,) int64. state: (N, 12) rad. effort: (N, 12)
+    N m. tactile_raw: (N, 5, 10, 12, 3) N. tactile_force: (N, 5, 3) N. action: (N, 12) rad. All float
+    arrays are float32.
     """
 
     episode_index: np.ndarray
+    dims: HandDims
     state: np.ndarray | None = None
     effort: np.ndarray | None = None
     tactile_raw: np.ndarray | None = None
@@ -108,7 +126,7 @@ class HandFrames:
                 f"episode_index has shape {ep.shape}; expected (N,) episode ids, one per frame"
             )
         object.__setattr__(self, "episode_index", ep.astype(np.int64))
-        for name, expected in _FIELD_SHAPES.items():
+        for name, expected in self.dims.field_shapes().items():
             value = getattr(self, name)
             if value is None:
                 continue
@@ -144,15 +162,15 @@ class HandFrames:
 
     def select(self, mask: np.ndarray) -> HandFrames:
         """The frames where the (N,) boolean `mask` is true (whole episodes keep their order)."""
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
-        return HandFrames(**{k: (None if v is None else v[mask]) for k, v in values.items()})
+        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "dims"}
+        return HandFrames(dims=self.dims, **{k: (None if v is None else v[mask]) for k, v in values.items()})
 
     @classmethod
-    def from_lerobot(cls, dataset: Any, features: Sequence[str] | None = None) -> HandFrames:
+    def from_lerobot(cls, dataset: Any, dims: HandDims, features: Sequence[str] | None = None) -> HandFrames:
         """Read a LeRobot dataset's frames into arrays (`features`: field names; None = all it has).
 
-        `dataset` is a `lerobot.datasets.lerobot_dataset.LeRobotDataset`; frames are sorted by
-        (episode_index, frame_index).
+        `dataset` is a `lerobot.datasets.lerobot_dataset.LeRobotDataset` recorded with a hand of
+        `dims`; frames are sorted by (episode_index, frame_index).
         """
         names = list(_FIELD_KEYS) if features is None else list(features)
         unknown = sorted(set(names) - set(_FIELD_KEYS))
@@ -170,6 +188,7 @@ class HandFrames:
         order = np.lexsort((table["frame_index"], table["episode_index"]))
         return cls(
             episode_index=table["episode_index"][order],
+            dims=dims,
             **{n: table[_FIELD_KEYS[n]][order] for n in names},
         )
 
@@ -194,11 +213,3 @@ def split_by_episode(
     val = rng(seed, "hand_copilot", "val_episodes").choice(episodes, size=n_val, replace=False)
     val_mask = np.isin(episode_index, val)
     return ~val_mask, val_mask
-
-
-def warmup_cosine(step: int, total_steps: int, warmup_steps: int, final_fraction: float) -> float:
-    """Learning-rate factor: linear warmup over warmup_steps, then cosine decay to final_fraction at total_steps."""
-    if step < warmup_steps:
-        return (step + 1) / warmup_steps
-    progress = min(1.0, (step - warmup_steps) / max(1, total_steps - warmup_steps))
-    return float(final_fraction + (1 - final_fraction) * 0.5 * (1 + np.cos(np.pi * progress)))

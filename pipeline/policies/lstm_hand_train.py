@@ -3,23 +3,16 @@
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 import torch
-from tqdm.auto import tqdm
 
-from pipeline.policies.hand_configs import LSTMHandTrainConfig  # noqa: F401 (re-exported)
+from pipeline.config import LSTMHandConfig, LSTMHandTrainConfig
 from pipeline.errors import DatasetError
-from pipeline.policies.hand_data import HandFrames, split_by_episode, warmup_cosine
-from pipeline.policies.lstm_hand import (
-    ACTION_DIM,
-    LSTMHandConfig,
-    LSTMHandPolicy,
-    Normalization,
-    hand_features,
-)
+from pipeline.policies.hand_data import HandFrames, split_by_episode
+from pipeline.policies.lstm_hand import LSTMHandPolicy, Normalization, hand_features
+from pipeline.policies.training import adamw_warmup_cosine, run_loop
 from pipeline.seeding import derive_seed, rng
 
 
@@ -51,9 +44,9 @@ class LSTMHandResult:
 
 
 def hand_inputs(frames: HandFrames) -> np.ndarray:
-    """x_t for every frame: (N, 39) float32 = [q_hand rad, tau_hand N m, fingertip forces N]."""
+    """x_t for every frame: (N, input_dim) float32 = [q_hand rad, tau_hand N m, fingertip forces N]."""
     frames.require("state", "effort", "tactile_force")
-    return hand_features(frames.state, frames.effort, frames.tactile_force)  # type: ignore[arg-type]
+    return hand_features(frames.state, frames.effort, frames.tactile_force, frames.dims)  # type: ignore[arg-type]
 
 
 def window_indices(episode_index: np.ndarray, window: int) -> np.ndarray:
@@ -88,7 +81,7 @@ def train_lstm_hand(
     if len(train_w) == 0:
         raise DatasetError("no training frames for the LSTM hand policy")
     inputs, actions = Normalization.fit(x[train_mask]), Normalization.fit(y[train_mask])
-    policy = LSTMHandPolicy.create(model, inputs, actions, derive_seed(train.seed, "lstm_hand", "init"))
+    policy = LSTMHandPolicy.create(model, frames.dims, inputs, actions, derive_seed(train.seed, "lstm_hand", "init"))
     xn = torch.from_numpy((x - inputs.mean) / inputs.std)
     yn = torch.from_numpy((y - actions.mean) / actions.std)
     win = torch.from_numpy(windows)
@@ -96,11 +89,9 @@ def train_lstm_hand(
     net = policy.net
     steps_per_epoch = math.ceil(len(train_w) / train.batch_size)
     total = steps_per_epoch * train.epochs
-    opt = torch.optim.AdamW(net.parameters(), lr=train.lr, weight_decay=train.weight_decay)
-    sched = torch.optim.lr_scheduler.LambdaLR(
-        opt, lambda s: warmup_cosine(s, total, train.warmup_steps, train.final_lr_fraction)
-    )
+    opt, sched = adamw_warmup_cosine(net.parameters(), train.lr, train.weight_decay, total, train.warmup_steps, train.final_lr_fraction)
     order = rng(train.seed, "lstm_hand", "batches")
+    perm = np.zeros(0, dtype=np.int64)
 
     def val_loss() -> float | None:
         if len(val_w) == 0:
@@ -109,41 +100,26 @@ def train_lstm_hand(
         with torch.inference_mode():
             return float(torch.mean((_predict(net, xn, win, val_w) - yn[val_w]) ** 2))
 
-    curve: list[dict[str, float | int | None]] = []
-    previous_threads = torch.get_num_threads()
-    torch.set_num_threads(train.torch_threads)
-    start, step = time.perf_counter(), 0
-    try:
-        bar = tqdm(total=total, desc="lstm_hand", disable=not progress, dynamic_ncols=True)
-        for epoch in range(1, train.epochs + 1):
-            net.train()
-            running = 0.0
+    def batch(i: int) -> torch.Tensor:
+        nonlocal perm
+        b = i % steps_per_epoch
+        if b == 0:  # a new epoch: a new order of the training windows
             perm = order.permutation(train_w)
-            for b in range(steps_per_epoch):
-                batch = torch.from_numpy(perm[b * train.batch_size : (b + 1) * train.batch_size])
-                loss = torch.mean((net(xn[win[batch]]) - yn[batch]) ** 2)
-                opt.zero_grad(set_to_none=True)
-                loss.backward()
-                if train.grad_clip_norm:
-                    torch.nn.utils.clip_grad_norm_(net.parameters(), train.grad_clip_norm)
-                opt.step()
-                sched.step()
-                running += loss.item()
-                step += 1
-                bar.update()
-            curve.append(
-                {
-                    "epoch": epoch,
-                    "step": step,
-                    "train_loss": running / steps_per_epoch,
-                    "val_loss": val_loss(),
-                }
-            )
-            bar.set_postfix(train=f"{curve[-1]['train_loss']:.4f}", val=curve[-1]["val_loss"])
-        bar.close()
-    finally:
-        torch.set_num_threads(previous_threads)
-    seconds = time.perf_counter() - start
+            net.train()
+        return torch.from_numpy(perm[b * train.batch_size : (b + 1) * train.batch_size])
+
+    def loss(rows: torch.Tensor) -> torch.Tensor:
+        return torch.mean((net(xn[win[rows]]) - yn[rows]) ** 2)
+
+    def record(step: int, train_loss: float) -> dict[str, float | int | None]:
+        return {"epoch": step // steps_per_epoch, "step": step, "train_loss": train_loss, "val_loss": val_loss()}
+
+    loop = run_loop(
+        parameters=net.parameters(), optimizer=opt, scheduler=sched, steps=total, batch_fn=batch, loss_fn=loss,
+        record=record, record_every=steps_per_epoch, grad_clip_norm=train.grad_clip_norm,
+        torch_threads=train.torch_threads, desc="lstm_hand", progress=progress,
+    )  # fmt: skip
+    curve, seconds = loop.curve, loop.seconds
     net.eval()
 
     val_mse = val_rad2 = baseline = None
@@ -167,6 +143,5 @@ def train_lstm_hand(
 
 
 def _predict(net: torch.nn.Module, xn: torch.Tensor, win: torch.Tensor, rows: np.ndarray) -> torch.Tensor:
-    """Normalised predictions (len(rows), 12) for the windows ending at `rows`, in chunks."""
-    parts = [net(xn[win[torch.from_numpy(rows[i : i + 4096])]]) for i in range(0, len(rows), 4096)]
-    return torch.cat(parts) if parts else torch.zeros(0, ACTION_DIM)
+    """Normalised predictions (len(rows), n_joints) for the windows ending at `rows`, in chunks (rows non-empty)."""
+    return torch.cat([net(xn[win[torch.from_numpy(rows[i : i + 4096])]]) for i in range(0, len(rows), 4096)])

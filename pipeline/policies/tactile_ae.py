@@ -1,8 +1,10 @@
-"""The tactile convolutional autoencoder: one fingertip's 10 x 12 x 3 taxel map -> a 128-d spatial latent f^{tac-s}.
+"""The tactile convolutional autoencoder: one fingertip's taxel map (10 x 12 x 3 on both hands) -> a
+128-d spatial latent f^{tac-s}.
 
-One autoencoder is shared by the five fingertips. `TactileEncoder` is what later stages use: it holds the
+One autoencoder is shared by the fingertips. `TactileEncoder` is what later stages use: it holds the
 network and the per-axis normalisation, loads from one file, and turns raw tactile (..., 5, 10, 12, 3)
-in newtons into `observation.tactile.latent` (..., 5, 128). Training lives in `tactile_ae_train`.
+in newtons into `observation.tactile.latent` (..., 5, 128). The grid comes from the hand's pad
+(`HandDims.map_shape`) and is stored with the weights. Training lives in `tactile_ae_train`.
 """
 
 from __future__ import annotations
@@ -16,33 +18,28 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from pipeline.policies.hand_configs import TactileAEConfig  # noqa: F401 (re-exported)
+from pipeline.config import TactileAEConfig
 from pipeline.errors import ConfigError
-from pipeline.policies.hand_data import (
-    TAXEL_AXES,
-    TAXEL_COLS,
-    TAXEL_ROWS,
-    TAXEL_SHAPE,
-    check_trailing_shape,
-    read_checkpoint,
-    write_checkpoint,
-)
+from pipeline.policies.hand_data import TAXEL_AXES, InputShapeError, check_trailing_shape, read_checkpoint, write_checkpoint
 
 CHECKPOINT_FORMAT = "dexcopilot.tactile_ae"
-CHECKPOINT_VERSION = 1
-MAP_SHAPE = (TAXEL_ROWS, TAXEL_COLS, TAXEL_AXES)  # one fingertip, channel-last as recorded
+CHECKPOINT_VERSION = 2  # 2: the taxel grid is stored with the weights
+MapShape = tuple[int, int, int]  # (rows, cols, 3): one fingertip, channel-last as recorded
 _ENCODE_CHUNK = 8192  # maps per forward pass when encoding long recordings
 
 ArrayT = TypeVar("ArrayT", np.ndarray, Tensor)
 
 
 class TactileAutoencoder(nn.Module):
-    """Normalised taxel maps (B, 3, 10, 12) -> latents (B, latent_dim) -> reconstructions (B, 3, 10, 12)."""
+    """Normalised taxel maps (B, 3, rows, cols) -> latents (B, latent_dim) -> reconstructions (B, 3, rows, cols)."""
 
-    def __init__(self, config: TactileAEConfig) -> None:
+    def __init__(self, config: TactileAEConfig, map_shape: MapShape) -> None:
         super().__init__()
+        rows, cols, axes = map_shape
+        if rows % 2 or cols % 2 or axes != TAXEL_AXES:  # the stride-2 bottleneck halves the grid exactly
+            raise ConfigError(f"the tactile autoencoder needs an even taxel grid (rows, cols, 3), got {map_shape}")
         c_full, c_half = config.channels
-        half = (TAXEL_ROWS // 2, TAXEL_COLS // 2)
+        half = (rows // 2, cols // 2)
         flat = c_half * half[0] * half[1]
         self.encoder = nn.Sequential(
             nn.Conv2d(TAXEL_AXES, c_full, 3, padding=1),
@@ -66,7 +63,7 @@ class TactileAutoencoder(nn.Module):
         )
 
     def forward(self, maps: Tensor) -> tuple[Tensor, Tensor]:
-        """maps (B, 3, 10, 12) normalised -> (reconstruction (B, 3, 10, 12), latent (B, latent_dim))."""
+        """maps (B, 3, rows, cols) normalised -> (reconstruction (B, 3, rows, cols), latent (B, latent_dim))."""
         latent = self.encoder(maps)
         return self.decoder(latent), latent
 
@@ -79,31 +76,32 @@ class TactileEncoder:
     the empty maps that make up most frames.
     """
 
-    def __init__(self, config: TactileAEConfig, model: TactileAutoencoder, taxel_scale: np.ndarray) -> None:
+    def __init__(self, config: TactileAEConfig, map_shape: MapShape, model: TactileAutoencoder, taxel_scale: np.ndarray) -> None:
         scale = np.asarray(taxel_scale, dtype=np.float32)
         if scale.shape != (TAXEL_AXES,) or not np.all(scale > 0):
             raise ConfigError(f"taxel_scale must be ({TAXEL_AXES},) positive newtons, got {scale}")
         self.config = config
+        self.map_shape: MapShape = tuple(map_shape)  # type: ignore[assignment]
         self.model = model.eval()
         self.taxel_scale = scale  # (3,) N
 
     @classmethod
-    def create(cls, config: TactileAEConfig, taxel_scale: np.ndarray, seed: int) -> TactileEncoder:
-        """A freshly initialised encoder; weights depend only on `seed`."""
+    def create(cls, config: TactileAEConfig, map_shape: MapShape, taxel_scale: np.ndarray, seed: int) -> TactileEncoder:
+        """A freshly initialised encoder for maps of `map_shape` (rows, cols, 3); weights depend only on `seed`."""
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
-            model = TactileAutoencoder(config)
-        return cls(config, model, taxel_scale)
+            model = TactileAutoencoder(config, map_shape)
+        return cls(config, map_shape, model, taxel_scale)
 
     # ------------------------------------------------------------ tensors in the model's layout
 
     def to_model_maps(self, maps: Tensor) -> Tensor:
-        """(M, 10, 12, 3) newtons -> (M, 3, 10, 12) normalised, as the network reads them."""
+        """(M, rows, cols, 3) newtons -> (M, 3, rows, cols) normalised, as the network reads them."""
         scale = torch.as_tensor(self.taxel_scale, device=maps.device)
         return (maps.to(torch.float32) / scale).permute(0, 3, 1, 2).contiguous()
 
     def from_model_maps(self, maps: Tensor) -> Tensor:
-        """(M, 3, 10, 12) normalised -> (M, 10, 12, 3) newtons."""
+        """(M, 3, rows, cols) normalised -> (M, rows, cols, 3) newtons."""
         scale = torch.as_tensor(self.taxel_scale, device=maps.device)
         return maps.permute(0, 2, 3, 1) * scale
 
@@ -114,11 +112,13 @@ class TactileEncoder:
     @overload
     def encode(self, raw: Tensor) -> Tensor: ...
     def encode(self, raw: np.ndarray | Tensor) -> np.ndarray | Tensor:
-        """Raw tactile (..., 5, 10, 12, 3) float, newtons -> f^{tac-s} (..., 5, latent_dim) float32.
+        """Raw tactile (..., tips, rows, cols, 3) float, newtons -> f^{tac-s} (..., tips, latent_dim) float32.
 
         Returns the input's kind (numpy array or torch tensor). No gradients; the model stays in eval mode.
         """
-        check_trailing_shape("raw tactile", tuple(raw.shape), TAXEL_SHAPE, _RAW_MEANING)
+        if raw.ndim < 4:
+            raise InputShapeError(f"raw tactile has shape {tuple(raw.shape)}; expected (..., tips, {', '.join(map(str, self.map_shape))}): {_RAW_MEANING}")
+        check_trailing_shape("raw tactile", tuple(raw.shape), self.map_shape, _RAW_MEANING)
         return self.encode_maps(raw)
 
     @overload
@@ -126,8 +126,8 @@ class TactileEncoder:
     @overload
     def encode_maps(self, maps: Tensor) -> Tensor: ...
     def encode_maps(self, maps: np.ndarray | Tensor) -> np.ndarray | Tensor:
-        """Single-fingertip maps (..., 10, 12, 3) newtons -> latents (..., latent_dim) float32."""
-        check_trailing_shape("taxel maps", tuple(maps.shape), MAP_SHAPE, _MAP_MEANING)
+        """Single-fingertip maps (..., rows, cols, 3) newtons -> latents (..., latent_dim) float32."""
+        check_trailing_shape("taxel maps", tuple(maps.shape), self.map_shape, _MAP_MEANING)
         return self._apply(maps, self.model.encoder, (self.config.latent_dim,))
 
     @overload
@@ -135,8 +135,8 @@ class TactileEncoder:
     @overload
     def reconstruct(self, raw: Tensor) -> Tensor: ...
     def reconstruct(self, raw: np.ndarray | Tensor) -> np.ndarray | Tensor:
-        """Maps (..., 10, 12, 3) newtons (any leading dims, e.g. (..., 5)) -> reconstructions (same shape, N)."""
-        check_trailing_shape("taxel maps", tuple(raw.shape), MAP_SHAPE, _MAP_MEANING)
+        """Maps (..., rows, cols, 3) newtons (any leading dims, e.g. (..., 5)) -> reconstructions (same shape, N)."""
+        check_trailing_shape("taxel maps", tuple(raw.shape), self.map_shape, _MAP_MEANING)
         return self._apply(raw, lambda m: self.model(m)[0], None)
 
     def to(self, device: str | torch.device) -> TactileEncoder:
@@ -148,14 +148,14 @@ class TactileEncoder:
         # no_grad rather than inference_mode: returned tensors may feed a training graph downstream.
         as_numpy = isinstance(x, np.ndarray)
         t = torch.from_numpy(np.ascontiguousarray(x, dtype=np.float32)) if as_numpy else x
-        lead = tuple(t.shape[: t.dim() - len(MAP_SHAPE)])
-        flat = t.reshape(-1, *MAP_SHAPE)
+        lead = tuple(t.shape[: t.dim() - len(self.map_shape)])
+        flat = t.reshape(-1, *self.map_shape)
         parts = []
         with torch.no_grad():
             for start in range(0, len(flat), _ENCODE_CHUNK):
                 out = fn(self.to_model_maps(flat[start : start + _ENCODE_CHUNK]))
                 parts.append(out if out_tail is not None else self.from_model_maps(out))
-        tail = out_tail if out_tail is not None else MAP_SHAPE
+        tail = out_tail if out_tail is not None else self.map_shape
         dev = flat.device
         y = torch.cat(parts) if parts else torch.zeros((0, *tail), device=dev)
         y = y.reshape(*lead, *tail).to(torch.float32)
@@ -171,6 +171,7 @@ class TactileEncoder:
             CHECKPOINT_VERSION,
             {
                 "config": dataclasses.asdict(self.config),
+                "map_shape": list(self.map_shape),
                 "taxel_scale": torch.from_numpy(self.taxel_scale.copy()),
                 "state_dict": self.model.state_dict(),
             },
@@ -182,10 +183,11 @@ class TactileEncoder:
         blob = read_checkpoint(path, CHECKPOINT_FORMAT, CHECKPOINT_VERSION)
         raw_cfg = dict(blob["config"])
         config = TactileAEConfig(**{**raw_cfg, "channels": tuple(raw_cfg["channels"])})
-        model = TactileAutoencoder(config)
+        map_shape: MapShape = tuple(int(v) for v in blob["map_shape"])  # type: ignore[assignment]
+        model = TactileAutoencoder(config, map_shape)
         model.load_state_dict(blob["state_dict"])
-        return cls(config, model, blob["taxel_scale"].numpy())
+        return cls(config, map_shape, model, blob["taxel_scale"].numpy())
 
 
-_RAW_MEANING = "raw tactile of 5 fingertips x 10 x 12 taxels x [normal, shear_1, shear_2] in newtons"
-_MAP_MEANING = "one fingertip's 10 x 12 taxels x [normal, shear_1, shear_2] in newtons"
+_RAW_MEANING = "raw tactile per fingertip x taxel rows x columns x [normal, shear_1, shear_2] in newtons"
+_MAP_MEANING = "one fingertip's taxel rows x columns x [normal, shear_1, shear_2] in newtons"

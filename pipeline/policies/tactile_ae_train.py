@@ -3,23 +3,16 @@
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 import torch
-from tqdm.auto import tqdm
 
-from pipeline.policies.hand_configs import TactileAETrainConfig  # noqa: F401 (re-exported)
+from pipeline.config import TactileAEConfig, TactileAETrainConfig
 from pipeline.errors import DatasetError
-from pipeline.policies.hand_data import (
-    TAXEL_AXES,
-    TAXEL_SHAPE,
-    check_trailing_shape,
-    split_by_episode,
-    warmup_cosine,
-)
-from pipeline.policies.tactile_ae import MAP_SHAPE, TactileAEConfig, TactileEncoder
+from pipeline.policies.hand_data import TAXEL_AXES, InputShapeError, check_trailing_shape, split_by_episode
+from pipeline.policies.tactile_ae import MapShape, TactileEncoder
+from pipeline.policies.training import adamw_warmup_cosine, run_loop
 from pipeline.seeding import derive_seed, rng
 
 _CHUNK = 8192  # maps per pass when scanning a recording
@@ -70,38 +63,39 @@ class TactileAEResult:
 
 
 def contact_mask(maps: np.ndarray, threshold_n: float) -> np.ndarray:
-    """(..., 10, 12, 3) newtons -> (...,) bool: some taxel component exceeds threshold_n in magnitude."""
-    check_trailing_shape("taxel maps", maps.shape, MAP_SHAPE, "one fingertip's taxels in newtons")
-    flat = maps.reshape(-1, math.prod(MAP_SHAPE))
+    """(..., rows, cols, 3) newtons -> (...,) bool: some taxel component exceeds threshold_n in magnitude."""
+    if maps.ndim < 3 or maps.shape[-1] != TAXEL_AXES:
+        raise InputShapeError(f"taxel maps have shape {maps.shape}; expected (..., rows, cols, 3): one fingertip's taxels in newtons")
+    flat = maps.reshape(-1, math.prod(maps.shape[-3:]))
     out = np.concatenate(
         [np.abs(flat[i : i + _CHUNK]).max(axis=1) > threshold_n for i in range(0, len(flat), _CHUNK)]
     )
-    return out.reshape(maps.shape[: maps.ndim - len(MAP_SHAPE)])
+    return out.reshape(maps.shape[:-3])
 
 
 def contact_rms(maps: np.ndarray) -> np.ndarray:
-    """(M, 10, 12, 3) newtons -> (3,) RMS of each axis over all their taxels; an axis that is all zero gets 1 N."""
+    """(M, rows, cols, 3) newtons -> (3,) RMS of each axis over all their taxels; an axis that is all zero gets 1 N."""
     sq = np.zeros(TAXEL_AXES)
     for i in range(0, len(maps), _CHUNK):
         sq += np.square(maps[i : i + _CHUNK], dtype=np.float64).sum(axis=(0, 1, 2))
-    rms = np.sqrt(sq / max(1, len(maps) * MAP_SHAPE[0] * MAP_SHAPE[1]))
+    rms = np.sqrt(sq / max(1, len(maps) * maps.shape[1] * maps.shape[2]))
     return np.where(rms > 0, np.maximum(rms, 1e-3 * rms.max()), 1.0).astype(np.float32)
 
 
 def reconstruction_metrics(encoder: TactileEncoder, maps: np.ndarray) -> ReconstructionMetrics | None:
-    """Score `encoder` on (M, 10, 12, 3) maps in newtons; None for an empty set."""
+    """Score `encoder` on (M, rows, cols, 3) maps in newtons; None for an empty set."""
     if len(maps) == 0:
         return None
     sse = np.zeros(TAXEL_AXES)
-    total = np.zeros(MAP_SHAPE)
-    total_sq = np.zeros(MAP_SHAPE)
+    total = np.zeros(encoder.map_shape)
+    total_sq = np.zeros(encoder.map_shape)
     for i in range(0, len(maps), _CHUNK):
         x = maps[i : i + _CHUNK].astype(np.float64)
         sse += np.square(encoder.reconstruct(maps[i : i + _CHUNK]) - x).sum(axis=(0, 1, 2))
         total += x.sum(axis=0)
         total_sq += np.square(x).sum(axis=0)
     sst = (total_sq - total**2 / len(maps)).sum(axis=(0, 1))  # (3,) squared error of the mean map
-    n = len(maps) * math.prod(MAP_SHAPE)
+    n = len(maps) * math.prod(encoder.map_shape)
     by_axis = tuple(float(e / s) if s > 0 else float("nan") for e, s in zip(sse, sst, strict=True))
     return ReconstructionMetrics(
         n_maps=len(maps),
@@ -121,18 +115,21 @@ def train_tactile_ae(
 ) -> TactileAEResult:
     """Train the shared fingertip autoencoder on raw tactile frames.
 
-    raw: (N, 5, 10, 12, 3) float32 newtons, `observation.tactile.raw`; episode_index: (N,) episode ids.
-    Whole episodes are held out (train.val_fraction); held-out metrics are reported on contact maps and on
-    all maps. Deterministic for a given seed.
+    raw: (N, tips, rows, cols, 3) float32 newtons, `observation.tactile.raw` (Xhand: (N, 5, 10, 12, 3));
+    episode_index: (N,) episode ids. Whole episodes are held out (train.val_fraction); held-out metrics
+    are reported on contact maps and on all maps. Deterministic for a given seed.
     """
-    check_trailing_shape("raw tactile", raw.shape, TAXEL_SHAPE, "frames x 5 fingertips x 10 x 12 x 3 N")
-    if raw.ndim != 5 or len(raw) != len(episode_index):
+    if raw.ndim != 5:
+        raise InputShapeError(f"raw tactile has shape {raw.shape}; expected (frames, tips, rows, cols, 3) in N")
+    check_trailing_shape("raw tactile", raw.shape, (TAXEL_AXES,), "frames x tips x rows x cols x 3 N")
+    if len(raw) != len(episode_index):
         raise DatasetError(
             f"raw tactile {raw.shape} needs one episode index per frame, got {len(episode_index)}"
         )
+    map_shape: MapShape = tuple(raw.shape[2:])  # type: ignore[assignment]
     train_frames, val_frames = split_by_episode(np.asarray(episode_index), train.val_fraction, train.seed)
-    maps = raw.reshape(-1, *MAP_SHAPE)  # fingertips share the autoencoder: each map is one sample
-    n_tips = TAXEL_SHAPE[0]
+    maps = raw.reshape(-1, *map_shape)  # fingertips share the autoencoder: each map is one sample
+    n_tips = raw.shape[1]
     train_maps, val_maps = np.repeat(train_frames, n_tips), np.repeat(val_frames, n_tips)
     touching = contact_mask(maps, train.contact_threshold_n)
     contact_idx = np.flatnonzero(train_maps & touching)
@@ -141,13 +138,10 @@ def train_tactile_ae(
         raise DatasetError("no training frame has a contact map; the autoencoder would learn nothing")
 
     encoder = TactileEncoder.create(
-        model, contact_rms(maps[contact_idx]), derive_seed(train.seed, "tactile_ae", "init")
+        model, map_shape, contact_rms(maps[contact_idx]), derive_seed(train.seed, "tactile_ae", "init")
     )
     net = encoder.model
-    opt = torch.optim.AdamW(net.parameters(), lr=train.lr, weight_decay=train.weight_decay)
-    sched = torch.optim.lr_scheduler.LambdaLR(
-        opt, lambda s: warmup_cosine(s, train.steps, train.warmup_steps, train.final_lr_fraction)
-    )
+    opt, sched = adamw_warmup_cosine(net.parameters(), train.lr, train.weight_decay, train.steps, train.warmup_steps, train.final_lr_fraction)
     draw = rng(train.seed, "tactile_ae", "batches")
     n_empty = round(train.batch_size * train.empty_fraction) if len(empty_idx) else 0
     contact_order, cursor = draw.permutation(contact_idx), 0
@@ -166,43 +160,36 @@ def train_tactile_ae(
         losses = [_normalised_mse(encoder, maps[s]) if len(s) else 0.0 for s in (val_contact_s, val_empty_s)]
         return (1 - e) * losses[0] + e * losses[1]
 
-    curve: list[dict[str, float | int | None]] = []
-    previous_threads = torch.get_num_threads()
-    torch.set_num_threads(train.torch_threads)
-    start = time.perf_counter()
-    try:
-        running, seen = 0.0, 0
-        bar = tqdm(range(1, train.steps + 1), desc="tactile_ae", disable=not progress, dynamic_ncols=True)
-        for step in bar:
-            need = train.batch_size - n_empty
-            picked = []
-            while need > 0:  # contact maps in shuffled passes, so every one is seen each pass
-                if cursor == len(contact_order):
-                    contact_order, cursor = draw.permutation(contact_idx), 0
-                take = contact_order[cursor : cursor + need]
-                picked.append(take)
-                cursor += len(take)
-                need -= len(take)
-            if n_empty:
-                picked.append(draw.choice(empty_idx, size=n_empty))
-            batch = encoder.to_model_maps(torch.from_numpy(maps[np.concatenate(picked)]))
-            net.train()
-            recon, _ = net(batch)
-            loss = torch.mean((recon - batch) ** 2)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            sched.step()
-            running, seen = running + loss.item(), seen + 1
-            if step % train.eval_every == 0 or step == train.steps:
-                net.eval()
-                curve.append({"step": step, "train_loss": running / seen, "val_loss": val_loss()})
-                running, seen = 0.0, 0
-                bar.set_postfix(train=f"{curve[-1]['train_loss']:.4f}", val=curve[-1]["val_loss"])
-        bar.close()
-    finally:
-        torch.set_num_threads(previous_threads)
-    seconds = time.perf_counter() - start
+    def batch(i: int) -> torch.Tensor:
+        nonlocal contact_order, cursor
+        need = train.batch_size - n_empty
+        picked = []
+        while need > 0:  # contact maps in shuffled passes, so every one is seen each pass
+            if cursor == len(contact_order):
+                contact_order, cursor = draw.permutation(contact_idx), 0
+            take = contact_order[cursor : cursor + need]
+            picked.append(take)
+            cursor += len(take)
+            need -= len(take)
+        if n_empty:
+            picked.append(draw.choice(empty_idx, size=n_empty))
+        return encoder.to_model_maps(torch.from_numpy(maps[np.concatenate(picked)]))
+
+    def loss(x: torch.Tensor) -> torch.Tensor:
+        net.train()
+        recon, _ = net(x)
+        return torch.mean((recon - x) ** 2)
+
+    def record(step: int, train_loss: float) -> dict[str, float | int | None]:
+        net.eval()
+        return {"step": step, "train_loss": train_loss, "val_loss": val_loss()}
+
+    loop = run_loop(
+        parameters=net.parameters(), optimizer=opt, scheduler=sched, steps=train.steps, batch_fn=batch, loss_fn=loss,
+        record=record, record_every=train.eval_every, torch_threads=train.torch_threads, desc="tactile_ae",
+        progress=progress,
+    )  # fmt: skip
+    curve, seconds = loop.curve, loop.seconds
     net.eval()
     episodes = np.asarray(episode_index)
     return TactileAEResult(

@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import copy
-import csv
-import json
 import logging
 import math
-import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,12 +23,13 @@ from lerobot.utils.collate import lerobot_collate_fn
 from lerobot.utils.constants import CHECKPOINTS_DIR, LAST_CHECKPOINT_LINK, PRETRAINED_MODEL_DIR
 from lerobot.utils.random_utils import set_seed
 from safetensors.torch import load_model
-from tqdm.auto import tqdm
 
 import pipeline.policies.dexvla  # noqa: F401  (registers the dexvla policy type)
+from pipeline.artifacts import read_curve, write_curve, write_json
 from pipeline.errors import ConfigError
 from pipeline.policies.dexvla.action_chunks import ActionChunkDataset
 from pipeline.policies.dexvla.finetune import InitReport, init_from_base
+from pipeline.policies.training import run_loop
 from pipeline.seeding import rng
 
 logger = logging.getLogger(__name__)
@@ -122,34 +120,6 @@ def _save(policy: PreTrainedPolicy, pre: Any, post: Any, directory: Path) -> Non
     post.save_pretrained(directory)
 
 
-def _write_curve(path: Path, rows: list[dict[str, float | int | None]]) -> None:
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=CURVE_COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
-
-
-def _read_curve(path: Path, up_to_step: int) -> list[dict[str, float | int | None]]:
-    if not path.is_file():
-        return []
-    with path.open() as f:
-        rows = list(csv.DictReader(f))
-
-    def num(v: str) -> float | None:
-        return None if v in ("", None) else float(v)
-
-    return [
-        {
-            "step": int(r["step"]),
-            "train_loss": num(r["train_loss"]),
-            "val_loss": num(r["val_loss"]),
-            "lr": num(r["lr"]),
-        }
-        for r in rows
-        if int(r["step"]) <= up_to_step
-    ]
-
-
 def train(
     policy_config: PreTrainedConfig,
     dataset: LeRobotDataset | str | Path,
@@ -217,7 +187,7 @@ def train(
         if init_from is not None:
             init = init_from_base(policy, init_from, cfg.type)
             init.to_json(out / "init_report.json")
-    rows = _read_curve(out / CURVE_FILE, step) if step else []
+    rows = read_curve(out / CURVE_FILE, step) if step else []
 
     train_ds = _open(repo_id, root, train_eps, cfg)
     sampler = EpisodeAwareSampler(
@@ -252,48 +222,29 @@ def train(
         _save(policy, pre, post, ckpt / PRETRAINED_MODEL_DIR)
         save_training_state(ckpt, at, optimizer, scheduler, num_processes=1, batch_size=batch_size)
         update_last_checkpoint(ckpt)
-        _write_curve(out / CURVE_FILE, rows)
+        write_curve(out / CURVE_FILE, rows, CURVE_COLUMNS)
 
     policy.train()
-    window: list[float] = []
-    train_time, wall_time, samples = 0.0, 0.0, 0
-    bar = tqdm(total=steps, initial=step, desc=f"train {cfg.type}", disable=not progress, dynamic_ncols=True)
     batches = _batches(loader)
-    while step < steps:
-        t_data = time.perf_counter()
-        batch = next(batches)
-        t0 = time.perf_counter()
-        loss, _ = policy.forward(pre(batch))
-        loss.backward()
-        if optim_cfg.grad_clip_norm > 0:
-            torch.nn.utils.clip_grad_norm_(policy.parameters(), optim_cfg.grad_clip_norm)
-        optimizer.step()
-        optimizer.zero_grad(set_to_none=True)
-        if scheduler is not None:
-            scheduler.step()
-        train_time += time.perf_counter() - t0
-        wall_time += time.perf_counter() - t_data
-        samples += len(batch["index"])
-        step += 1
-        window.append(loss.item())
-        bar.update(1)
-        bar.set_postfix(loss=f"{window[-1]:.4f}")
-        if step % log_every == 0 or step == steps:
-            val = (
-                _validate(policy, pre, val_loader, seed, val_max_batches) if val_loader is not None else None
-            )
-            rows.append(
-                {
-                    "step": step,
-                    "train_loss": sum(window) / len(window),
-                    "val_loss": val,
-                    "lr": optimizer.param_groups[0]["lr"],
-                }
-            )
-            window = []
-        if checkpoint_every and step % checkpoint_every == 0 and step < steps:
-            checkpoint(step)
-    bar.close()
+
+    def loss(batch: dict[str, Any]) -> torch.Tensor:
+        return policy.forward(pre(batch))[0]
+
+    def record(at: int, train_loss: float) -> dict[str, float | int | None]:
+        val = _validate(policy, pre, val_loader, seed, val_max_batches) if val_loader is not None else None
+        return {"step": at, "train_loss": train_loss, "val_loss": val, "lr": optimizer.param_groups[0]["lr"]}
+
+    def after(at: int) -> None:
+        if checkpoint_every and at % checkpoint_every == 0 and at < steps:
+            checkpoint(at)
+
+    loop = run_loop(
+        parameters=policy.parameters(), optimizer=optimizer, scheduler=scheduler, steps=steps,
+        batch_fn=lambda i: next(batches), loss_fn=loss, record=record, record_every=log_every,
+        grad_clip_norm=optim_cfg.grad_clip_norm, start_step=step, curve=rows,
+        batch_size=lambda b: len(b["index"]), after_step=after, desc=f"train {cfg.type}", progress=progress,
+    )  # fmt: skip
+    step = loop.steps
 
     checkpoint(step)
     final_dir = out / PRETRAINED_MODEL_DIR
@@ -306,8 +257,8 @@ def train(
         step,
         float(train_loss),
         val_loss,
-        samples / wall_time if wall_time else 0.0,
-        samples / train_time if train_time else 0.0,
+        loop.samples_per_s,
+        loop.compute_samples_per_s,
         train_eps,
         val_eps,
         init,
@@ -327,5 +278,5 @@ def train(
         "val_episodes": val_eps,
         "init_from": None if init is None else init.base,
     }
-    (out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
+    write_json(out / SUMMARY_FILE, summary)
     return result

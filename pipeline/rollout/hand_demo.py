@@ -1,5 +1,6 @@
 """One hand demonstration in handheld mode: the simulated operator brings the hand to a pre-grasp,
-a hand controller (force-adaptive or simulated hand teleop) closes it, the operator lifts and holds.
+the hand slot (force-adaptive controller, simulated hand teleop, or any HandPolicy under test)
+closes it, the operator lifts and holds.
 
 Recording starts when the operator has placed the hand at the pre-grasp and the grasp begins (the
 moment a person holding the hand would start it); the LSTM and DexGrasp-VLA learn from there on.
@@ -8,22 +9,36 @@ moment a person holding the hand would start it); the LSTM and DexGrasp-VLA lear
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
 
 import numpy as np
 
-from pipeline.config import HandDemosConfig, SimConfig, replace
-from pipeline.control.force_adaptive import ForceAdaptiveController, ForceAdaptiveParams
-from pipeline.data.schema import HAND_SOURCE, Source
+from pipeline import paths
+from pipeline.codegraph import code_digest
+from pipeline.config import HandDemosConfig, Params, SimConfig, replace
+from pipeline.control.force_adaptive import ForceAdaptiveParams
+from pipeline.control.force_adaptive import sample_params as controller_params
+from pipeline.control.grasp_planner import top_down_pregrasp
+from pipeline.control.slots import HAND_POLICIES, HandPolicy, make_hand_policy, policy_module
+from pipeline.data.episodes import EpisodeMeta, EpisodeStore
+from pipeline.data.publish import publish_dataset
+from pipeline.data.recording import hand_demos_schema_for, hand_frame, stack_frames
+from pipeline.data.schema import Source
+from pipeline.operators.hand_teleop import HandTeleopParams
+from pipeline.operators.hand_teleop import sample_params as teleop_params
+from pipeline.operators.handheld_operator import HandheldOperator, HandheldOperatorParams
+from pipeline.operators.handheld_operator import sample_params as operator_params
+from pipeline.paths import DatasetPaths
+from pipeline.rollout.collect import collect
 from pipeline.seeding import derive_seed, rng
 from pipeline.sim.env import DexEnv, EnvOptions, object_in_hand
-from pipeline.sim.grasp_planner import top_down_pregrasp
-from pipeline.sim.objects import Catalog
-from pipeline.teleop.hand_teleop import HandTeleoperator, HandTeleopParams
-from pipeline.teleop.handheld_operator import HandheldOperator, HandheldOperatorParams
+from pipeline.sim.hand import hand_spec
+from pipeline.sim.objects import Catalog, cached_catalog, load_catalog
+from pipeline.teleop.messages import HAND_STILL_RAD_S
 
-SOURCES = ("controller", "teleop")
 HELD_MIN_LIFT_M = 0.08
-CLOSED_SPEED = 0.05  # rad/s: the operator sees the fingers have stopped moving
+SOURCE_POLICIES = {"controller": "force_adaptive", "teleop": "hand_teleop"}  # demo source -> hand policy
 
 
 @dataclass(frozen=True)
@@ -44,19 +59,18 @@ class HandDemo:
     meta: dict = field(default_factory=dict)
 
 
-def make_controller(spec: HandDemoSpec, env: DexEnv):
-    if spec.source == "controller":
-        return ForceAdaptiveController(env.hand, spec.controller, env.dt)  # type: ignore[arg-type]
-    if spec.source == "teleop":
-        return HandTeleoperator(env.hand, spec.controller, rng(spec.seed, "hand_teleop"), env.dt)  # type: ignore[arg-type]
-    raise ValueError(f"unknown demo source {spec.source!r}; known: {', '.join(SOURCES)}")
+def demo_policy(spec: HandDemoSpec, env: DexEnv) -> HandPolicy:
+    """The hand policy a demonstration's source names, with the spec's sampled parameters."""
+    if spec.source not in SOURCE_POLICIES:
+        raise ValueError(f"unknown demo source {spec.source!r}; known: {', '.join(SOURCE_POLICIES)}")
+    return make_hand_policy(SOURCE_POLICIES[spec.source], hand=env.hand, dt=env.dt, seed=spec.seed, params=spec.controller)
 
 
-def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, controller=None) -> HandDemo:
+def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, policy: HandPolicy | None = None) -> HandDemo:
     """Run and record one demonstration. Frames follow pipeline.data.schema's hand_demos features.
 
-    `controller` (any hand controller with reset() and act(), see `act_on`) replaces the spec's
-    source, for closed-loop evaluation of policies on the same trials.
+    `policy` (any HandPolicy) replaces the spec's source in the hand slot, for closed-loop evaluation
+    of policies on the same trials; its frames are labelled `Source.POLICY`.
     """
     env = DexEnv(replace(sim, render=False, tactile=True), catalog, EnvOptions(mode="handheld", scene="single", max_time_s=120.0))
     try:
@@ -65,8 +79,8 @@ def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, controll
         pregrasp = top_down_pregrasp(env.hand, obs["object_pose"].astype(float), (row.size_x, row.size_y, row.size_z))
         operator = HandheldOperator(spec.operator, pregrasp, rng(spec.seed, "operator"), env.dt)
         obs, _ = env.reset(seed=derive_seed(spec.seed, "scene"), options={"objects": [spec.object], "hand_pose": operator.start_pose})
-        source_code = int(Source.POLICY if controller is not None else Source.parse(spec.source))
-        controller = controller if controller is not None else make_controller(spec, env)
+        source = Source.POLICY if policy is not None else Source.parse(spec.source)
+        policy = policy if policy is not None else demo_policy(spec, env)
         idle = obs["hand_target"].copy()
         rows: list[dict[str, np.ndarray]] = []
         prev_q = obs["hand_qpos"].copy()
@@ -76,22 +90,21 @@ def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, controll
             speed = float(np.abs(obs["hand_qpos"] - prev_q).max()) / env.dt
             prev_q = obs["hand_qpos"].copy()
             recording = operator.phase != "approach"
-            closed = recording and len(rows) * env.dt > 0.3 and speed < CLOSED_SPEED
+            closed = recording and len(rows) * env.dt > 0.3 and speed < HAND_STILL_RAD_S
             base = operator.step(hand_closed=closed)
             if operator.phase == "approach":
                 action = idle
             else:
                 if not rows:
-                    controller.reset()
-                action = act_on(controller, obs)
-                rows.append(_frame(obs, action, source_code))
+                    policy.reset()
+                action = policy.act(obs)
+                rows.append(hand_frame(obs, action, source))
             if operator.phase == "hold":
                 hold_in_hand.append(object_in_hand(obs))
                 hold_force.append(float(obs["tactile_raw"][..., 0].sum()))
             obs, _, _, _, info = env.step({"base": base, "hand": action})
         s = info["success"]
         held = bool(s["grasped"] and s["lift_m"] >= HELD_MIN_LIFT_M)
-        frames = {k: np.stack([r[k] for r in rows]) for k in rows[0]}
         meta = {
             "episode_index": spec.index, "source": spec.source, "object": spec.object, "seed": spec.seed,
             "task": f"grasp the {spec.object}", "success": held, "lift_m": round(float(s["lift_m"]), 4),
@@ -99,29 +112,26 @@ def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, controll
             "hold_slip_mm": round(1000 * float(np.linalg.norm(hold_in_hand[-1] - hold_in_hand[0])), 3) if len(hold_in_hand) > 1 else 0.0,
             "operator": spec.operator.as_dict(), "controller": spec.controller.as_dict(),
         }  # fmt: skip
-        return HandDemo(frames, meta)
+        return HandDemo(stack_frames(rows), meta)
     finally:
         env.close()
 
 
-def act_on(controller, obs: dict) -> np.ndarray:
-    """One hand action from any hand controller: those that take the LSTM's inputs (q, tau,
-    resultant forces) declare `inputs = "proprio_force"`; the others read q and raw tactile."""
-    if getattr(controller, "inputs", "") == "proprio_force":  # e.g. LSTMHandController
-        return controller.act(obs["hand_qpos"], obs["hand_effort"], obs["tactile_force"])
-    return controller.act(obs["hand_qpos"], obs["tactile_raw"])
+def hand_demo_episode(sim: SimConfig, catalog_path: str | Path, spec: HandDemoSpec) -> tuple[EpisodeMeta, dict]:
+    """A collection worker: one demonstration as (EpisodeMeta, frames) for the episode store."""
+    demo = run_hand_demo(sim, cached_catalog(catalog_path), spec)
+    m = demo.meta
+    meta = EpisodeMeta(
+        index=spec.index, source=spec.source, task=m["task"], object_name=spec.object, seed=spec.seed,
+        success=m["success"], signals={k: m[k] for k in ("lift_m", "hold_force_n", "hold_slip_mm")},
+        params={"operator": m["operator"], "controller": m["controller"]},
+    )  # fmt: skip
+    return meta, demo.frames
 
 
-def _frame(obs: dict, action: np.ndarray, source: int) -> dict[str, np.ndarray]:
-    return {
-        HAND_SOURCE: np.array([source], dtype=np.int64),
-        "observation.state": obs["hand_qpos"],
-        "observation.effort": obs["hand_effort"],
-        "observation.tactile.raw": obs["tactile_raw"],
-        "observation.tactile.force": obs["tactile_force"],
-        "observation.tactile.slip": obs["tactile_slip"],
-        "action": np.asarray(action, dtype=np.float32),
-    }
+def hand_demo_code() -> tuple[str, ...]:
+    """The modules a demonstration runs (for the collection's code salt): this one and its policies'."""
+    return (__name__, *(policy_module(HAND_POLICIES, name) for name in SOURCE_POLICIES.values()))
 
 
 def plan_hand_demos(cfg: HandDemosConfig, catalog: Catalog, seed: int) -> list[HandDemoSpec]:
@@ -130,10 +140,6 @@ def plan_hand_demos(cfg: HandDemosConfig, catalog: Catalog, seed: int) -> list[H
     Controller demos come first, then teleop demos; each source cycles over the split's objects in
     a seeded order, so every object is grasped by both sources.
     """
-    from pipeline.control.force_adaptive import sample_params as controller_params
-    from pipeline.teleop.hand_teleop import sample_params as teleop_params
-    from pipeline.teleop.handheld_operator import sample_params as operator_params
-
     objects = catalog.names(cfg.split)
     specs: list[HandDemoSpec] = []
     for source, count in (("controller", cfg.n_controller), ("teleop", cfg.n_teleop)):
@@ -148,3 +154,23 @@ def plan_hand_demos(cfg: HandDemosConfig, catalog: Catalog, seed: int) -> list[H
                 controller=params,
             ))  # fmt: skip
     return specs
+
+
+@dataclass
+class CollectionRun:
+    """What a collection produced: the staged episodes' metadata, the dataset's summary, the counts."""
+
+    metas: list[EpisodeMeta]
+    dataset: dict
+    collection: dict[str, int]
+
+
+def collect_hand_demos(params: Params, where: DatasetPaths, card_info: dict, workers: int) -> CollectionRun:
+    """The `hand_demos` collection: plan, collect (resuming what is staged), publish the dataset."""
+    specs = plan_hand_demos(params.hand_demos, load_catalog(paths.CATALOG), params.seed)
+    schema = hand_demos_schema_for(hand_spec(params.sim.hand))
+    store = EpisodeStore(where.staging, schema)
+    worker = partial(hand_demo_episode, params.sim, paths.CATALOG)
+    counts = collect(store, specs, worker, workers, "hand demos", code_digest(*hand_demo_code()))
+    summary = publish_dataset(store, where, schema, int(params.sim.control_hz), card_info)
+    return CollectionRun([store.meta(i) for i in store.done_indices()], summary, counts)

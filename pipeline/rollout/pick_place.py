@@ -1,6 +1,7 @@
 """One teleoperated pick-and-place in arm mode: the simulated VR operator drives the UR3e through the
-relative motion mapping and QP IK, and either a hand copilot (shared autonomy) or the operator's own
-hand tracking (full teleoperation) drives the fingers; the session is recorded to MCAP.
+relative motion mapping and QP IK (the arm slot), and either a hand copilot (shared autonomy) or the
+operator's own hand tracking (full teleoperation) drives the fingers (the hand slot); the session is
+recorded to MCAP.
 """
 
 from __future__ import annotations
@@ -9,23 +10,31 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-
-from pipeline.config import SimConfig, replace
-from pipeline.control.force_adaptive import ForceAdaptiveController, ForceAdaptiveParams
+from pipeline.config import HandDemosConfig, SimConfig, TeleopDemoConfig, replace
+from pipeline.control.force_adaptive import ForceAdaptiveParams
+from pipeline.control.force_adaptive import sample_params as controller_params
 from pipeline.control.ik import ArmIK
+from pipeline.control.slots import HAND_POLICIES, make_hand_policy, policy_module
+from pipeline.data.episodes import EpisodeMeta
+from pipeline.operators.hand_teleop import HandTeleopParams
+from pipeline.operators.hand_teleop import sample_params as hand_teleop_params
+from pipeline.operators.vr_operator import SimulatedVROperator, VROperatorParams
+from pipeline.operators.vr_operator import sample_params as operator_params
+from pipeline.operators.workload import commanded_dof
 from pipeline.seeding import derive_seed, rng
+from pipeline.sessionlog.recorder import SessionRecorder
 from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.env import DexEnv, EnvOptions
-from pipeline.sim.objects import Catalog
+from pipeline.sim.objects import Catalog, cached_catalog
 from pipeline.sim.world import ARM_BASE_POS
-from pipeline.teleop.copilot import HandCopilot, ProximityTrigger
-from pipeline.teleop.hand_teleop import HandTeleopParams
+from pipeline.teleop.arm_slot import OperatorArm
+from pipeline.teleop.copilot import HandCopilot, HandSlot, OperatorHand, ProximityTrigger
 from pipeline.teleop.mapping import MappingLimits
 from pipeline.teleop.session import SessionResult, run_session
-from pipeline.teleop.vr_operator import SimulatedVROperator, VROperatorParams
-from pipeline.teleop.workload import ARM_DOF
 
 VARIANT_LABELS = {"shared": "shared autonomy", "full": "full teleoperation"}
+VARIANT_SOURCES = {"shared": "copilot", "full": "teleop"}  # who drove the hand: the episode's source
+COPILOT = "force_adaptive"  # the shared-autonomy hand copilot until DexGrasp-VLA exists
 
 
 @dataclass(frozen=True)
@@ -46,6 +55,14 @@ def task_text(obj: str) -> str:
     return f"pick up the {obj} and place it in the target region"
 
 
+def hand_slot(spec: PickPlaceSpec, env: DexEnv) -> HandSlot:
+    """The copilot under shared autonomy, the operator's hand tracking under full teleoperation."""
+    if spec.variant == "full":
+        return OperatorHand()
+    policy = make_hand_policy(COPILOT, hand=env.hand, dt=env.dt, seed=spec.seed, params=spec.controller)
+    return HandCopilot(env.hand, policy, ProximityTrigger(env.hand, env.dt))
+
+
 def run_pick_place(
     sim: SimConfig, catalog: Catalog, spec: PickPlaceSpec, limits: MappingLimits, max_time_s: float,
     log_path: Path | None = None, render: bool = False,
@@ -60,25 +77,20 @@ def run_pick_place(
             spec.operator, env.hand, (row.size_x, row.size_y, row.size_z), rng(spec.seed, "vr_operator"),
             variant=spec.variant, hand_teleop=spec.hand_teleop, arm_base_xy=ARM_BASE_POS[:2],
         )  # fmt: skip
-        copilot = None
-        if spec.variant == "shared":
-            copilot = HandCopilot(env.hand, ForceAdaptiveController(env.hand, spec.controller, env.dt), ProximityTrigger(env.hand, env.dt))
+        hand = hand_slot(spec, env)
         if log_path is not None:
-            from pipeline.teleop.recorder import SessionRecorder
-
             cams = tuple(c for c in env.sim.cameras if f"image_{c}" in obs)
             recorder = SessionRecorder(
                 Path(log_path), arm_joints=UR.JOINTS, hand_joints=[a.joint for a in env.hand.actuators],
                 fingers=env.hand.finger_names, cameras=cams, metadata=session_metadata(spec),
             )  # fmt: skip
-        ik = ArmIK(sim.hand, 1.0 / operator.rate_hz)
-        result = run_session(env, obs, operator, copilot, ik, limits, recorder=recorder, max_time_s=max_time_s)
+        arm = OperatorArm(operator, ArmIK(sim.hand, 1.0 / operator.rate_hz), limits, obs["arm_target"], sim.control_hz)
+        result = run_session(env, obs, arm, hand, recorder=recorder, max_time_s=max_time_s)
         signals = result.meta.pop("success")
-        dof = ARM_DOF + (len(env.hand.actuators) if spec.variant == "full" else 0)
         result.meta |= {
             "success": bool(signals.get("placed", False)), "signals": signals, "attempts": operator.attempts,
-            "gave_up": operator.gave_up, "active_s": round(operator.active_s, 4), "dof": dof,
-            "operator_done": operator.done,
+            "gave_up": operator.gave_up, "active_s": round(operator.active_s, 4),
+            "dof": commanded_dof(env.hand, full_teleop=spec.variant == "full"), "operator_done": operator.done,
         }  # fmt: skip
         if recorder is not None:
             recorder.close(dict(result.meta))
@@ -94,8 +106,33 @@ def session_metadata(spec: PickPlaceSpec) -> dict[str, Any]:
     return {
         "index": spec.index, "variant": spec.variant, "object": spec.object, "repeat": spec.repeat, "seed": spec.seed,
         "task": task_text(spec.object), "operator": spec.operator.as_dict(), "controller": spec.controller.as_dict(),
-        "hand_teleop": spec.hand_teleop.as_dict(), "operator_model": "simulated VR operator (pipeline/teleop/vr_operator.py)",
+        "hand_teleop": spec.hand_teleop.as_dict(), "operator_model": "simulated VR operator (pipeline/operators/vr_operator.py)",
     }  # fmt: skip
+
+
+def pick_place_episode(
+    sim: SimConfig, catalog_path: str | Path, limits: MappingLimits, max_time_s: float, render: bool, logs: str | Path,
+    spec: PickPlaceSpec,
+) -> tuple[EpisodeMeta, dict]:  # fmt: skip
+    """A collection worker: one session, its log at `logs/session_<index>.mcap`, as (EpisodeMeta, frames)."""
+    log = Path(logs) / f"session_{spec.index:06d}.mcap"
+    log.parent.mkdir(parents=True, exist_ok=True)
+    result = run_pick_place(sim, cached_catalog(catalog_path), spec, limits, max_time_s, log_path=log, render=render)
+    m = result.meta
+    meta = EpisodeMeta(
+        index=spec.index, source=VARIANT_SOURCES[spec.variant], task=task_text(spec.object),
+        object_name=spec.object, seed=spec.seed, success=m["success"], signals=m["signals"],
+        params={k: m[k] for k in ("duration_s", "attempts", "gave_up", "active_s", "dof", "stale_samples", "anchors")}
+        | {"variant": spec.variant, "repeat": spec.repeat, "log": log.name, "operator": spec.operator.as_dict(),
+           "controller": spec.controller.as_dict(), "hand_teleop": spec.hand_teleop.as_dict()},
+        events=m["events"],
+    )  # fmt: skip
+    return meta, result.frames
+
+
+def pick_place_code() -> tuple[str, ...]:
+    """The modules a session runs (for the collection's code salt): this one and its copilot's."""
+    return (__name__, policy_module(HAND_POLICIES, COPILOT))
 
 
 def default_spec(index: int, variant: str, obj: str, seed: int) -> PickPlaceSpec:
@@ -103,18 +140,13 @@ def default_spec(index: int, variant: str, obj: str, seed: int) -> PickPlaceSpec
     return PickPlaceSpec(index, variant, obj, 0, seed, VROperatorParams(), ForceAdaptiveParams(), HandTeleopParams())
 
 
-def plan_pick_place(cfg, hand_demos, catalog: Catalog, seed: int) -> list[PickPlaceSpec]:
+def plan_pick_place(cfg: TeleopDemoConfig, hand_demos: HandDemosConfig, catalog: Catalog, seed: int) -> list[PickPlaceSpec]:
     """Every session of the `teleop_demo` collection, deterministic from the project seed.
 
-    cfg: TeleopDemoConfig; hand_demos: HandDemosConfig (the copilot's and the operator's hand ranges).
-    For each variant, every object of the split `repeats` times; session k of an object meets the
-    same sampled operator (arm behaviour) in both variants, so the variants differ only in who
-    drives the hand.
+    hand_demos: the copilot's and the operator's hand ranges. For each variant, every object of the
+    split `repeats` times; session k of an object meets the same sampled operator (arm behaviour) in
+    both variants, so the variants differ only in who drives the hand.
     """
-    from pipeline.control.force_adaptive import sample_params as controller_params
-    from pipeline.teleop.hand_teleop import sample_params as hand_teleop_params
-    from pipeline.teleop.vr_operator import sample_params as operator_params
-
     specs: list[PickPlaceSpec] = []
     for variant in cfg.variants:
         for repeat in range(cfg.repeats):

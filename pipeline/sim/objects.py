@@ -6,6 +6,7 @@ the `objects` stage saves it with `save_catalog` and every later stage reads it 
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from collections import defaultdict
@@ -181,6 +182,19 @@ def load_catalog(path: str | Path, cfg: ObjectsConfig | None = None) -> Catalog:
     return catalog
 
 
+def cached_catalog(path: str | Path) -> Catalog:
+    """`load_catalog(path)`, read once per process while the file is unchanged (workers run many episodes)."""
+    p = Path(path)
+    if not p.is_file():
+        return load_catalog(p)  # the clear "run the objects stage" error
+    return _cached(str(p.resolve()), p.stat().st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=4)
+def _cached(path: str, mtime_ns: int) -> Catalog:
+    return load_catalog(path)
+
+
 class Catalog:
     """A catalog table with lookups by object name and split. `df` has CATALOG_COLUMNS."""
 
@@ -298,3 +312,18 @@ def validate_frame(df: pd.DataFrame, source: str, cfg: ObjectsConfig | None = No
             bad(col, what, mask)
     if problems:
         raise CatalogError("\n".join(problems))
+
+
+def catalog_summary(catalog: Catalog) -> dict[str, Any]:
+    """Counts and ranges of a catalog, for the `objects` stage's report."""
+    df = catalog.df
+    largest = df[["size_x", "size_y", "size_z"]].max(axis=1)
+    return {
+        "objects": len(catalog),
+        "families": int(df["family"].nunique()),
+        "kinds": int(df["kind"].nunique()),
+        "per_split": {k: int(v) for k, v in df["split"].value_counts().sort_index().items()},
+        "largest_dim_cm": [round(100 * float(largest.min()), 1), round(100 * float(largest.max()), 1)],
+        "mass_g": [round(1000 * float(df["mass_kg"].min()), 1), round(1000 * float(df["mass_kg"].max()), 1)],
+        "friction": [round(float(df["friction"].min()), 3), round(float(df["friction"].max()), 3)],
+    }

@@ -1,10 +1,12 @@
-"""The hand slot of shared autonomy: any hand controller drives the fingers as the operator's copilot.
+"""The hand slot of the teleop loop: who drives the fingers while the arm slot drives the arm.
 
-A hand controller is anything with `reset()` and `act(...)` (see `pipeline.rollout.hand_demo.act_on`):
-the force-adaptive controller now, the LSTM and DexGrasp-VLA later. `HandCopilot` decides when
-that controller runs: it keeps the hand open until a grasp trigger fires, runs the controller
-every tick while grasping, and opens the hand when the operator presses release (then re-arms once
-the hand has moved away from the object, so a failed grasp can be retried).
+- `HandCopilot` (shared autonomy): any HandPolicy (pipeline/control/slots.py: the force-adaptive
+  controller, the LSTM, DexGrasp-VLA) drives the fingers as the operator's copilot. It keeps the
+  hand open until a grasp trigger fires, runs the policy every tick while grasping, and opens the
+  hand when the operator presses release (then re-arms once the hand has moved away from the
+  object, so a failed grasp can be retried). Frames are labelled `Source.COPILOT`.
+- `OperatorHand` (full teleoperation): the fingers follow the operator's retargeted hand tracking
+  carried by the VR samples. Frames are labelled `Source.TELEOP`.
 
 The default `ProximityTrigger` fires when the object sits between the open fingers and the hand has
 been still for a moment. It reads the object's pose from the simulator: privileged state standing
@@ -14,14 +16,18 @@ itself: give it `AlwaysTrigger`.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-from pipeline.rollout.hand_demo import act_on
+from pipeline.control.grasp_planner import finger_roots_z
+from pipeline.control.slots import HandPolicy
+from pipeline.data.schema import Source
 from pipeline.sim.env import object_in_hand
-from pipeline.sim.grasp_planner import finger_roots_z
 from pipeline.sim.hands.spec import HandSpec
+from pipeline.teleop.arm_slot import ArmTick
 
 STILL_SPEED_M_S = 0.03  # the hand counts as still below this speed ...
 STILL_S = 0.2  # ... for this long
@@ -82,13 +88,23 @@ class AlwaysTrigger:
         return True
 
 
+class HandSlot(Protocol):
+    """One hand command per 30 Hz tick, given the observation and what the arm slot did this tick."""
+
+    source: Source
+
+    def act(self, obs: Mapping[str, np.ndarray], arm: ArmTick) -> np.ndarray: ...
+
+
 class HandCopilot:
-    """States: `open` (waiting for the trigger) -> `grasping` (the controller acts) -> `releasing`
+    """States: `open` (waiting for the trigger) -> `grasping` (the policy acts) -> `releasing`
     (after the operator's release: open pose until the object is out of reach) -> `open`."""
 
-    def __init__(self, hand: HandSpec, controller, trigger: ProximityTrigger | AlwaysTrigger) -> None:
-        self.hand, self.controller, self.trigger = hand, controller, trigger
-        self.name = getattr(controller, "name", type(controller).__name__)
+    source = Source.COPILOT
+
+    def __init__(self, hand: HandSpec, policy: HandPolicy, trigger: ProximityTrigger | AlwaysTrigger) -> None:
+        self.hand, self.policy, self.trigger = hand, policy, trigger
+        self.name = policy.name
         self.open_pose = hand.open_targets()
         self.reset()
 
@@ -97,8 +113,9 @@ class HandCopilot:
         self.grasps = 0
         self.trigger.reset()
 
-    def act(self, obs: dict, release: bool) -> np.ndarray:
-        """(n_act,) hand joint targets for this tick; `release` is the operator's release button."""
+    def act(self, obs: Mapping[str, np.ndarray], arm: ArmTick) -> np.ndarray:
+        """(n_act,) hand joint targets for this tick; `arm.release`: the operator pressed release."""
+        release = arm.release
         if release and self.state == "grasping":
             self.state = "releasing"
         if self.state == "releasing" and not release and not self.trigger.in_reach(obs):
@@ -107,10 +124,27 @@ class HandCopilot:
         if self.state == "open" and not release and self.trigger(obs):
             self.state = "grasping"
             self.grasps += 1
-            self.controller.reset()
+            self.policy.reset()
         if self.state == "grasping":
-            return np.asarray(act_on(self.controller, obs), dtype=float)
+            return np.asarray(self.policy.act(obs), dtype=float)
         return self.open_pose.copy()
+
+
+class OperatorHand:
+    """Full teleoperation: the fingers follow the `hand` joints of the operator's latest VR sample,
+    holding the last command while none arrives (and the initial targets before the first)."""
+
+    source = Source.TELEOP
+
+    def __init__(self) -> None:
+        self.command: np.ndarray | None = None
+
+    def act(self, obs: Mapping[str, np.ndarray], arm: ArmTick) -> np.ndarray:
+        if arm.hand is not None:
+            self.command = np.asarray(arm.hand, dtype=float)
+        elif self.command is None:
+            self.command = np.asarray(obs["hand_target"], dtype=float)
+        return self.command
 
 
 def hand_is_open(hand_qpos: np.ndarray, open_pose: np.ndarray) -> bool:

@@ -2,7 +2,8 @@
 
 Wire format (docs/teleop_protocol.md): one UTF-8 JSON object per datagram,
 `{"v": 1, "seq": int, "t": float, "pose": [x, y, z, qw, qx, qy, qz], "buttons": {"engage": bool,
-"release": bool}, "hand": [float, ...]}` (`hand` only in full teleoperation). `decode` rejects anything
+"release": bool, "handback": bool}, "hand": [float, ...]}` (`hand` only in full teleoperation,
+`handback` optional: it gives the arm back to a policy the operator took over from). `decode` rejects anything
 else with a `MessageError` whose `reason` is "malformed" or "out_of_range"; `UDPPoseEndpoint` counts each.
 """
 
@@ -36,6 +37,7 @@ COUNTERS = ("received", "accepted", "malformed", "out_of_order", "out_of_range",
 _TOP_KEYS = frozenset({"v", "seq", "t", "pose", "buttons"})
 _OPTIONAL_KEYS = frozenset({"hand"})
 _BUTTON_KEYS = frozenset({"engage", "release"})
+_OPTIONAL_BUTTONS = frozenset({"handback"})
 _POLL_S = 0.05  # the receive loop's socket timeout: how soon close() is noticed (not a latency)
 
 
@@ -61,6 +63,8 @@ def encode(sample: VRSample) -> bytes:
         "pose": [float(x) for x in np.asarray(sample.pose, dtype=float).reshape(-1)],
         "buttons": {"engage": bool(sample.buttons.engage), "release": bool(sample.buttons.release)},
     }
+    if sample.buttons.handback:
+        msg["buttons"]["handback"] = True
     if sample.hand is not None:
         msg["hand"] = [float(x) for x in np.asarray(sample.hand, dtype=float).reshape(-1)]
     try:
@@ -129,8 +133,10 @@ def decode(data: bytes, n_hand: int | None = None) -> VRSample:
         raise MessageError("malformed", "'t' must be a number")
     pose = _numbers(msg["pose"], "pose", 7)
     buttons = msg["buttons"]
-    if not isinstance(buttons, dict) or set(buttons) != _BUTTON_KEYS:
-        raise MessageError("malformed", f"'buttons' must be an object with exactly {sorted(_BUTTON_KEYS)}")
+    if not isinstance(buttons, dict) or not _BUTTON_KEYS <= set(buttons) <= _BUTTON_KEYS | _OPTIONAL_BUTTONS:
+        raise MessageError(
+            "malformed", f"'buttons' must be an object with {sorted(_BUTTON_KEYS)} and optionally {sorted(_OPTIONAL_BUTTONS)}"
+        )
     if not all(isinstance(b, bool) for b in buttons.values()):
         raise MessageError("malformed", "buttons must be true/false")
     hand: np.ndarray | None = None
@@ -164,9 +170,8 @@ def decode(data: bytes, n_hand: int | None = None) -> VRSample:
         hand.setflags(write=False)
     # Read-only: read() hands the same sample to every tick until a newer one arrives.
     pose.setflags(write=False)
-    return VRSample(
-        t=t, seq=seq, pose=pose, buttons=Buttons(engage=buttons["engage"], release=buttons["release"]), hand=hand
-    )
+    pressed = Buttons(engage=buttons["engage"], release=buttons["release"], handback=buttons.get("handback", False))
+    return VRSample(t=t, seq=seq, pose=pose, buttons=pressed, hand=hand)
 
 
 class UDPPoseEndpoint:

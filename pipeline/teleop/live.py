@@ -17,19 +17,20 @@ import sys
 from pathlib import Path
 
 import pipeline  # noqa: F401  (sets MUJOCO_GL before mujoco is first imported)
-from pipeline.config import load_params, replace
-from pipeline.control.force_adaptive import ForceAdaptiveController, ForceAdaptiveParams
+from pipeline.config import replace
 from pipeline.control.ik import ArmIK
+from pipeline.control.slots import make_hand_policy
 from pipeline.errors import DexcopilotError
+from pipeline.params import load_params
+from pipeline.paths import CATALOG
 from pipeline.seeding import derive_seed
 from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.env import DexEnv, EnvOptions
 from pipeline.sim.objects import load_catalog
-from pipeline.teleop.copilot import HandCopilot, ProximityTrigger
-from pipeline.teleop.messages import VR_RATE_HZ
+from pipeline.teleop.arm_slot import OperatorArm
+from pipeline.teleop.copilot import HandCopilot, OperatorHand, ProximityTrigger
+from pipeline.teleop.mapping import MappingLimits
 from pipeline.teleop.session import run_session
-
-CATALOG = "data/objects/catalog.parquet"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -49,8 +50,8 @@ def main(argv: list[str] | None = None) -> int:
         catalog = load_catalog(CATALOG)
         seed, obj = args.seed, args.object
         if args.replay is not None:
-            from pipeline.data.mcap_convert import session_metadata
-            from pipeline.teleop.replay import ReplayInput
+            from pipeline.sessionlog.reader import session_metadata
+            from pipeline.sessionlog.replay import ReplayInput
 
             session = session_metadata(args.replay).get("session", {})
             obj, seed = obj or session.get("object"), int(session.get("seed", seed))
@@ -64,10 +65,13 @@ def main(argv: list[str] | None = None) -> int:
         obj = obj or catalog.names("arm_train")[0]
         env = DexEnv(replace(params.sim, render=args.render), catalog, EnvOptions(mode="arm", scene="pick_place", max_time_s=args.seconds + 5))
         obs, _ = env.reset(seed=derive_seed(seed, "scene"), options={"objects": [obj]})
-        copilot = None if args.full else HandCopilot(env.hand, ForceAdaptiveController(env.hand, ForceAdaptiveParams(), env.dt), ProximityTrigger(env.hand, env.dt))
+        if args.full:
+            hand = OperatorHand()
+        else:
+            hand = HandCopilot(env.hand, make_hand_policy("force_adaptive", hand=env.hand, dt=env.dt), ProximityTrigger(env.hand, env.dt))
         recorder = None
         if args.log is not None:
-            from pipeline.teleop.recorder import SessionRecorder
+            from pipeline.sessionlog.recorder import SessionRecorder
 
             cams = tuple(c for c in env.sim.cameras if f"image_{c}" in obs)
             meta = {"object": obj, "seed": seed, "variant": "full" if args.full else "shared", "source": "replay" if args.replay else "live udp"}
@@ -75,10 +79,10 @@ def main(argv: list[str] | None = None) -> int:
                                        fingers=env.hand.finger_names, cameras=cams, metadata=meta)  # fmt: skip
         if args.replay is None:
             print(f"listening on udp://{operator.address[0]}:{operator.address[1]} for {args.seconds:.0f} s (object: {obj})", flush=True)
-        result = run_session(
-            env, obs, operator, copilot, ArmIK(params.sim.hand, 1.0 / VR_RATE_HZ), params.teleop.limits(),
-            recorder=recorder, max_time_s=args.seconds, realtime=args.replay is None,
-        )  # fmt: skip
+        ik = ArmIK(params.sim.hand, 1.0 / operator.rate_hz)
+        arm = OperatorArm(operator, ik, MappingLimits.from_config(params.teleop), obs["arm_target"], params.sim.control_hz,
+                          realtime=args.replay is None)  # fmt: skip
+        result = run_session(env, obs, arm, hand, recorder=recorder, max_time_s=args.seconds)
         if recorder is not None:
             recorder.close(dict(result.meta))
         counters = operator.stats() if hasattr(operator, "stats") else {}

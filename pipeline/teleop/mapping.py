@@ -17,29 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.sim.physics import matrix_from_quat, quat_from_matrix
-
-
-def to_matrix(pose: np.ndarray) -> np.ndarray:
-    """(7,) pose -> (4, 4) homogeneous transform."""
-    T = np.eye(4)
-    T[:3, :3] = matrix_from_quat(np.asarray(pose[3:], dtype=float))
-    T[:3, 3] = pose[:3]
-    return T
-
-
-def to_pose(T: np.ndarray) -> np.ndarray:
-    """(4, 4) homogeneous transform -> (7,) pose with qw >= 0."""
-    q = quat_from_matrix(T[:3, :3])
-    q = q if q[0] >= 0 else -q
-    return np.concatenate([T[:3, 3], q])
-
-
-def inverse(T: np.ndarray) -> np.ndarray:
-    out = np.eye(4)
-    out[:3, :3] = T[:3, :3].T
-    out[:3, 3] = -T[:3, :3].T @ T[:3, 3]
-    return out
+from pipeline.config import TeleopConfig
+from pipeline.control.trajectory import inverse, to_matrix, to_pose
 
 
 def relative_motion_mapping(T_robot_0: np.ndarray, T_vr_0: np.ndarray, T_vr_t: np.ndarray) -> np.ndarray:
@@ -70,12 +49,16 @@ def _limit_rotation(R_from: np.ndarray, R_to: np.ndarray, max_angle: float) -> n
 
 @dataclass(frozen=True)
 class MappingLimits:
-    """Safety envelope on the mapped target (from params.yaml `teleop`: `TeleopConfig.limits()`)."""
+    """Safety envelope on the mapped target (from params.yaml `teleop`: `MappingLimits.from_config`)."""
 
     workspace_lo: tuple[float, float, float]  # m, world box the hand target stays in
     workspace_hi: tuple[float, float, float]
     max_speed_m_s: float  # end-effector translation speed limit
     max_angular_speed_rad_s: float
+
+    @classmethod
+    def from_config(cls, cfg: TeleopConfig) -> MappingLimits:
+        return cls(cfg.workspace_lo, cfg.workspace_hi, cfg.max_speed_m_s, cfg.max_angular_speed_rad_s)
 
 
 class RelativeMotionMapping:
@@ -110,6 +93,12 @@ class RelativeMotionMapping:
     def release(self) -> None:
         """Clutch out: the target holds where it is until the next engage re-anchors."""
         self.engaged = False
+
+    def reset(self) -> None:
+        """Forget the held target and the clutch: the next engage starts from where the robot is then
+        (after someone else, a policy, has moved the arm)."""
+        self.engaged = False
+        self._target = None
 
     def update(self, vr_pose: np.ndarray | None, engage: bool, robot_pose: np.ndarray) -> np.ndarray | None:
         """One input sample -> (7,) hand target pose (or None). `vr_pose` None (a stale stream) releases."""

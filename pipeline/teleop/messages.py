@@ -17,12 +17,14 @@ from typing import Protocol
 import numpy as np
 
 VR_RATE_HZ = 90.0  # the paper's OpenXR stream rate
+HAND_STILL_RAD_S = 0.05  # finger joints slower than this: an operator sees the hand has closed
 
 
 @dataclass(frozen=True)
 class Buttons:
     engage: bool = False  # clutch held: the arm follows the controller (re-anchors on every press)
     release: bool = False  # let go of the object: the hand opens
+    handback: bool = False  # after taking over from a policy: give the arm back to it
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,10 @@ from pathlib import Path
 import pytest
 from data_helpers import CARD, REPO_ID, stage
 
-from pipeline.data import DatasetSchema, EpisodeStore, hand_demos_schema_for, write_lerobot_dataset
+from pipeline.data.episodes import EpisodeStore
+from pipeline.data.lerobot_writer import write_lerobot_dataset
+from pipeline.data.recording import hand_demos_schema_for
+from pipeline.data.schema import DatasetSchema
 from pipeline.sim.hand import hand_spec
 
 

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.data import DatasetSchema, EpisodeMeta, EpisodeStore, Source
+from pipeline.data.episodes import EpisodeMeta, EpisodeStore
+from pipeline.data.schema import DatasetSchema, Source
 
 REPO_ID = "dexcopilot/hand_demos_test"
 CARD = {"description": "Synthetic hand demos for the data layer tests.", "params": {"n_controller": 3, "n_teleop": 2}}

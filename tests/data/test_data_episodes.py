@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from data_helpers import episode_meta, synthetic_frames
 
-from pipeline.data import EpisodeMeta, EpisodeStore, Source, hand_demos_schema_for
+from pipeline.data.episodes import EpisodeMeta, EpisodeStore
+from pipeline.data.recording import hand_demos_schema_for
+from pipeline.data.schema import Source
 from pipeline.errors import DatasetError
 from pipeline.sim.hand import hand_spec
 

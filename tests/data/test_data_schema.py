@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 from data_helpers import synthetic_frames
 
-from pipeline.data import (
+from pipeline.data.recording import hand_demos_schema_for
+from pipeline.data.schema import (
     HAND_SOURCE,
     SCHEMA_VERSION,
     DatasetSchema,
     Source,
     camera_feature,
     hand_demos_schema,
-    hand_demos_schema_for,
     joint_vector,
     source_feature,
     tactile_features,

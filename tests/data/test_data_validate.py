@@ -9,14 +9,10 @@ import pyarrow.parquet as pq
 import pytest
 from data_helpers import EPISODES, REPO_ID, episode_meta, stage, synthetic_frames
 
-from pipeline.data import (
-    DatasetSchema,
-    EpisodeStore,
-    Source,
-    hand_demos_schema,
-    validate_dataset,
-    write_lerobot_dataset,
-)
+from pipeline.data.episodes import EpisodeStore
+from pipeline.data.lerobot_writer import write_lerobot_dataset
+from pipeline.data.schema import DatasetSchema, Source, hand_demos_schema
+from pipeline.data.validate import validate_dataset
 from pipeline.errors import DatasetError
 from pipeline.sim.hand import hand_spec
 

@@ -11,7 +11,9 @@ import pytest
 from data_helpers import CARD, EPISODES, REPO_ID, episode_meta, stage, synthetic_frames
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-from pipeline.data import EpisodeStore, Source, write_lerobot_dataset
+from pipeline.data.episodes import EpisodeStore
+from pipeline.data.lerobot_writer import write_lerobot_dataset
+from pipeline.data.schema import Source
 from pipeline.errors import DatasetError
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -73,7 +75,9 @@ def test_stats_metadata_and_card(written, schema):
 
 _WRITE_IN_SUBPROCESS = """
 import json, sys
-from pipeline.data import EpisodeStore, hand_demos_schema_for, write_lerobot_dataset
+from pipeline.data.episodes import EpisodeStore
+from pipeline.data.lerobot_writer import write_lerobot_dataset
+from pipeline.data.recording import hand_demos_schema_for
 from pipeline.sim.hand import hand_spec
 store, out, repo_id, card = sys.argv[1], sys.argv[2], sys.argv[3], json.loads(sys.argv[4])
 schema = hand_demos_schema_for(hand_spec("xhand"))

@@ -8,11 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.data.mcap_convert import main, read_vr_samples, session_frames, session_metadata
+from pipeline.data.mcap_convert import session_frames
 from pipeline.data.schema import DatasetSchema, Source, arm_hand_schema
 from pipeline.errors import DatasetError
+from pipeline.sessionlog.reader import main, read_vr_samples, session_metadata
+from pipeline.sessionlog.recorder import SessionRecorder
 from pipeline.teleop.messages import Buttons, VRSample
-from pipeline.teleop.recorder import SessionRecorder
 
 ARM = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 HAND = tuple(f"j{i}" for i in range(12))
@@ -276,7 +277,7 @@ def test_truncated_log_converts_up_to_its_last_whole_chunk(tmp_path: Path) -> No
 
 def test_cli_info(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     record(tmp_path / "s.mcap", ("wrist",), n_ticks=4)
-    assert main([str(tmp_path / "s.mcap"), "--info"]) == 0
+    assert main([str(tmp_path / "s.mcap")]) == 0
     out = capsys.readouterr().out
     assert "/camera/wrist" in out and "foxglove.CompressedImage" in out and "metadata 'summary'" in out
-    assert main([str(tmp_path / "missing.mcap"), "--info"]) == 1
+    assert main([str(tmp_path / "missing.mcap")]) == 1

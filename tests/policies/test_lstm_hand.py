@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from pipeline.errors import DatasetError
-from pipeline.policies.hand_data import HandFrames, InputShapeError
+from pipeline.policies.hand_data import HandDims, HandFrames, InputShapeError
 from pipeline.policies.lstm_hand import (
     LSTMHandConfig,
     LSTMHandController,
@@ -26,6 +26,7 @@ from pipeline.policies.lstm_hand_train import (
 )
 
 FINGER_OF_JOINT = np.array([0, 0, 0, 1, 1, 1, 2, 2, 3, 3, 4, 4])  # thumb 3, index 3, middle/ring/little 2
+XHAND = HandDims(n_joints=12, n_tips=5, rows=10, cols=12)
 SMALL = LSTMHandConfig(window=8, hidden_size=32, head_hidden=32)
 SHORT = LSTMHandTrainConfig(epochs=15, batch_size=64, lr=3e-3, warmup_steps=10, val_fraction=0.25)
 
@@ -63,7 +64,7 @@ def force_stop_grasps(
             columns["action"].append(gain * (c + lead * closing))
             c += 0.03 * closing
     episodes = np.repeat(np.arange(n_episodes), length)
-    return HandFrames(episode_index=episodes, **{k: np.array(v) for k, v in columns.items()})
+    return HandFrames(episode_index=episodes, dims=XHAND, **{k: np.array(v) for k, v in columns.items()})
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +80,7 @@ def trained(frames: HandFrames) -> LSTMHandResult:
 def identity_policy(config: LSTMHandConfig = LSTMHandConfig()) -> LSTMHandPolicy:
     norm = Normalization(np.zeros(39, np.float32), np.ones(39, np.float32))
     return LSTMHandPolicy.create(
-        config, norm, Normalization(np.zeros(12, np.float32), np.ones(12, np.float32)), seed=0
+        config, XHAND, norm, Normalization(np.zeros(12, np.float32), np.ones(12, np.float32)), seed=0
     )
 
 
@@ -89,7 +90,7 @@ def test_predict_shapes_and_dtypes() -> None:
     assert isinstance(y, np.ndarray) and y.shape == (3, 12) and y.dtype == np.float32
     yt = policy.predict(torch.zeros(2, 4, 10, 39))
     assert isinstance(yt, torch.Tensor) and yt.shape == (2, 4, 12) and yt.dtype == torch.float32
-    x = hand_features(np.zeros((7, 12)), np.ones((7, 12)), np.full((7, 5, 3), 2.0))
+    x = hand_features(np.zeros((7, 12)), np.ones((7, 12)), np.full((7, 5, 3), 2.0), XHAND)
     assert x.shape == (7, 39) and x.dtype == np.float32 and np.all(x[:, 24:] == 2.0)
 
 
@@ -102,9 +103,9 @@ def test_window_or_feature_mismatch_names_expected_shape(shape: tuple[int, ...])
 def test_controller_rejects_wrong_frame_shapes() -> None:
     ctl = LSTMHandController(identity_policy())
     with pytest.raises(InputShapeError, match=r"forces has shape \(5, 2\); expected \(5, 3\)"):
-        ctl.act(np.zeros(12), np.zeros(12), np.zeros((5, 2)))
+        ctl.step(np.zeros(12), np.zeros(12), np.zeros((5, 2)))
     with pytest.raises(InputShapeError, match=r"q_hand has shape \(11,\); expected \(12,\)"):
-        ctl.act(np.zeros(11), np.zeros(12), np.zeros(15))
+        ctl.step(np.zeros(11), np.zeros(12), np.zeros(15))
 
 
 def test_windows_repeat_the_first_frame_at_episode_start() -> None:
@@ -135,13 +136,13 @@ def test_memory_and_force_are_what_it_uses(frames: HandFrames, trained: LSTMHand
 def test_controller_matches_windowed_policy(trained: LSTMHandResult, frames: HandFrames) -> None:
     ep = trained.val_episodes[0]
     rows = np.flatnonzero(frames.episode_index == ep)
-    x = hand_features(frames.state, frames.effort, frames.tactile_force)  # type: ignore[arg-type]
+    x = hand_features(frames.state, frames.effort, frames.tactile_force, XHAND)  # type: ignore[arg-type]
     expected = trained.policy.predict(x[window_indices(frames.episode_index, SMALL.window)[rows]])
     ctl = LSTMHandController(trained.policy)
     for _ in range(2):  # a second episode after reset() starts from a fresh, first-frame-padded window
         ctl.reset()
         got = np.stack(
-            [ctl.act(frames.state[i], frames.effort[i], frames.tactile_force[i].ravel()) for i in rows]
+            [ctl.step(frames.state[i], frames.effort[i], frames.tactile_force[i].ravel()) for i in rows]
         )  # type: ignore[index]
         assert got.dtype == np.float32
         np.testing.assert_allclose(got, expected, atol=1e-5)
@@ -155,11 +156,11 @@ def test_act_is_fast_enough_for_30hz() -> None:
     try:
         ctl.reset()
         for _ in range(20):
-            ctl.act(q, q, f)
+            ctl.step(q, q, f)
         times = []
         for _ in range(300):
             start = time.perf_counter()
-            ctl.act(q, q, f)
+            ctl.step(q, q, f)
             times.append(time.perf_counter() - start)
     finally:
         torch.set_num_threads(previous)
@@ -169,13 +170,13 @@ def test_act_is_fast_enough_for_30hz() -> None:
 def test_save_load_gives_identical_outputs(trained: LSTMHandResult, frames: HandFrames, tmp_path) -> None:
     path = trained.policy.save(tmp_path / "lstm_hand.pt")
     loaded = LSTMHandPolicy.load(path)
-    x = hand_features(frames.state[:50], frames.effort[:50], frames.tactile_force[:50])  # type: ignore[index]
+    x = hand_features(frames.state[:50], frames.effort[:50], frames.tactile_force[:50], XHAND)  # type: ignore[index]
     windows = x[window_indices(frames.episode_index[:50], SMALL.window)]
     assert np.array_equal(loaded.predict(windows), trained.policy.predict(windows))
     assert loaded.config == SMALL and np.array_equal(loaded.actions.std, trained.policy.actions.std)
     ctl = LSTMHandController.load(path)
     assert np.array_equal(
-        ctl.act(frames.state[0], frames.effort[0], frames.tactile_force[0]), loaded.predict(windows[0])
+        ctl.step(frames.state[0], frames.effort[0], frames.tactile_force[0]), loaded.predict(windows[0])
     )  # type: ignore[index]
 
 
@@ -196,15 +197,16 @@ def test_missing_or_misordered_features_are_errors(frames: HandFrames) -> None:
     with pytest.raises(DatasetError, match="observation.effort"):
         train_lstm_hand(dataclasses.replace(frames, effort=None), SMALL, SHORT, progress=False)
     with pytest.raises(DatasetError, match="contiguous"):
-        HandFrames(episode_index=np.array([0, 1, 0]))
+        HandFrames(episode_index=np.array([0, 1, 0]), dims=XHAND)
     with pytest.raises(InputShapeError, match=r"tactile_force has shape \(3, 15\); expected \(3, 5, 3\)"):
-        HandFrames(episode_index=np.zeros(3), tactile_force=np.zeros((3, 15)))
+        HandFrames(episode_index=np.zeros(3), dims=XHAND, tactile_force=np.zeros((3, 15)))
 
 
 def test_reads_a_hand_demos_lerobot_dataset(tmp_path) -> None:
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    from pipeline.data.schema import HAND_SOURCE, OBS_TACTILE_SLIP, hand_demos_schema_for
+    from pipeline.data.recording import hand_demos_schema_for
+    from pipeline.data.schema import HAND_SOURCE, OBS_TACTILE_SLIP
     from pipeline.policies.tactile_ae import TactileAEConfig, TactileEncoder
     from pipeline.sim.hand import hand_spec
 
@@ -229,11 +231,11 @@ def test_reads_a_hand_demos_lerobot_dataset(tmp_path) -> None:
         if i % 12 == 11:
             ds.save_episode()
     ds.finalize()
-    frames = HandFrames.from_lerobot(LeRobotDataset("test/hand", root=tmp_path / "hand"))
+    frames = HandFrames.from_lerobot(LeRobotDataset("test/hand", root=tmp_path / "hand"), XHAND)
     assert frames.tactile_raw is not None and frames.episodes.tolist() == [0, 1, 2]
     np.testing.assert_array_equal(frames.tactile_raw, raw)
     np.testing.assert_allclose(frames.action, source.action)  # type: ignore[arg-type]
     result = train_lstm_hand(frames, SMALL, LSTMHandTrainConfig(epochs=1, val_fraction=0.34), progress=False)
     assert result.val_mse is not None and len(result.val_episodes) == 1
-    encoder = TactileEncoder.create(TactileAEConfig(), np.ones(3, np.float32), seed=0)
+    encoder = TactileEncoder.create(TactileAEConfig(), XHAND.map_shape, np.ones(3, np.float32), seed=0)
     assert encoder.encode(frames.tactile_raw).shape == (36, 5, 128)

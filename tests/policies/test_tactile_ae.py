@@ -18,6 +18,7 @@ from pipeline.policies.tactile_ae_train import (
 )
 
 ROWS, COLS = 10, 12
+MAP = (ROWS, COLS, 3)
 # Short but real training: the default network, 200 steps (about 10 s on one core). Held-out FVU over
 # seeds 0-7 was 0.04-0.12 with these settings; the thresholds below leave twice that.
 SHORT = TactileAETrainConfig(
@@ -63,7 +64,7 @@ def trained(data: tuple[np.ndarray, np.ndarray]) -> TactileAEResult:
 
 
 def test_encode_shapes_and_dtypes() -> None:
-    enc = TactileEncoder.create(TactileAEConfig(), np.ones(3, np.float32), seed=0)
+    enc = TactileEncoder.create(TactileAEConfig(), MAP, np.ones(3, np.float32), seed=0)
     raw = np.random.default_rng(0).random((2, 3, 5, ROWS, COLS, 3))  # float64 in, float32 out
     z = enc.encode(raw)
     assert isinstance(z, np.ndarray) and z.shape == (2, 3, 5, 128) and z.dtype == np.float32
@@ -77,11 +78,20 @@ def test_encode_shapes_and_dtypes() -> None:
     )  # batching-independent
 
 
-@pytest.mark.parametrize("shape", [(5, COLS, ROWS, 3), (4, ROWS, COLS, 3), (ROWS, COLS, 3), (5, ROWS, COLS)])
+@pytest.mark.parametrize("shape", [(5, COLS, ROWS, 3), (ROWS, COLS, 3), (5, ROWS, COLS)])
 def test_wrong_shape_names_the_expected_one(shape: tuple[int, ...]) -> None:
-    enc = TactileEncoder.create(TactileAEConfig(), np.ones(3, np.float32), seed=0)
-    with pytest.raises(InputShapeError, match=r"expected \(\.\.\., 5, 10, 12, 3\)"):
+    enc = TactileEncoder.create(TactileAEConfig(), MAP, np.ones(3, np.float32), seed=0)
+    with pytest.raises(InputShapeError, match=r"expected \(\.\.\., (tips, )?10, 12, 3\)"):
         enc.encode(np.zeros(shape, np.float32))
+
+
+def test_any_number_of_fingertips_and_the_grid_it_was_built_for() -> None:
+    enc = TactileEncoder.create(TactileAEConfig(), MAP, np.ones(3, np.float32), seed=0)
+    assert enc.encode(np.zeros((4, ROWS, COLS, 3), np.float32)).shape == (4, 128)  # the encoder is per fingertip
+    small = TactileEncoder.create(TactileAEConfig(), (6, 8, 3), np.ones(3, np.float32), seed=0)
+    assert small.encode(np.zeros((5, 6, 8, 3), np.float32)).shape == (5, 128)
+    with pytest.raises(Exception, match="even taxel grid"):
+        TactileEncoder.create(TactileAEConfig(), (5, 8, 3), np.ones(3, np.float32), seed=0)
 
 
 def test_reconstruction_well_below_signal_variance(

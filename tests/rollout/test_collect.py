@@ -5,11 +5,10 @@ from functools import partial
 
 from pipeline.config import HandDemosConfig, SimConfig
 from pipeline.data.episodes import EpisodeStore
-from pipeline.data.schema import hand_demos_schema_for
+from pipeline.data.recording import hand_demos_schema_for
 from pipeline.rollout.collect import collect
-from pipeline.rollout.hand_demo import plan_hand_demos
+from pipeline.rollout.hand_demo import hand_demo_episode, plan_hand_demos
 from pipeline.sim.hand import hand_spec
-from stages.hand_demos import run_episode
 
 
 def test_interrupted_collection_resumes(tmp_path, monkeypatch, catalog):
@@ -19,7 +18,7 @@ def test_interrupted_collection_resumes(tmp_path, monkeypatch, catalog):
     save_catalog(catalog.df, tmp_path / "data/objects/catalog.parquet")
     specs = plan_hand_demos(HandDemosConfig(n_controller=2, n_teleop=2), catalog, seed=0)
     store = EpisodeStore(tmp_path / "staging", hand_demos_schema_for(hand_spec("xhand")))
-    worker = partial(run_episode, SimConfig())
+    worker = partial(hand_demo_episode, SimConfig(), tmp_path / "data/objects/catalog.parquet")
     first = collect(store, specs[:2], worker, workers=2, desc="first")  # the run that was interrupted
     assert first == {"planned": 2, "reused": 0, "collected": 2}
     before = (tmp_path / "staging/episode_000000.npz").stat().st_mtime_ns

@@ -5,8 +5,8 @@ import pytest
 
 from pipeline.config import GraspCheckConfig, SimConfig, replace
 from pipeline.errors import UnknownNameError
+from pipeline.rollout.grasp_check import grasp_trial
 from pipeline.sim.env import DexEnv, EnvOptions
-from pipeline.sim.grasp_check import grasp_trial
 from pipeline.sim.scenes import SCENES
 
 

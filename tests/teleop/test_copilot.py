@@ -3,7 +3,9 @@ runs its controller while grasping, and opens on the operator's release."""
 
 import numpy as np
 
+from pipeline.data.schema import Source
 from pipeline.sim.hand import hand_spec
+from pipeline.teleop.arm_slot import ArmTick
 from pipeline.teleop.copilot import AlwaysTrigger, HandCopilot, ProximityTrigger, grasp_box
 
 HAND = hand_spec("xhand")
@@ -16,11 +18,15 @@ class _Closer:
     def __init__(self):
         self.resets = 0
 
-    def reset(self):
+    def reset(self, seed=None):
         self.resets += 1
 
-    def act(self, q, tactile):
+    def act(self, obs):
         return np.full(len(HAND.actuators), 0.7)
+
+
+def _arm(release: bool) -> ArmTick:
+    return ArmTick(np.zeros((3, 6)), Source.OPERATOR, release=release)
 
 
 def _obs(object_below_m: float, ee_x: float = 0.0) -> dict:
@@ -38,27 +44,27 @@ def test_waits_for_the_object_and_stillness_then_grasps_then_releases():
     copilot = HandCopilot(HAND, controller, ProximityTrigger(HAND, 1 / 30))
     far = _obs(0.20)
     for _ in range(20):  # still, but the object is far below the palm
-        assert np.allclose(copilot.act(far, release=False), copilot.open_pose)
+        assert np.allclose(copilot.act(far, _arm(False)), copilot.open_pose)
     for k in range(5):  # the operator brings the hand over the object ...
-        copilot.act(_obs(0.04, ee_x=0.01 * (k - 5)), release=False)
+        copilot.act(_obs(0.04, ee_x=0.01 * (k - 5)), _arm(False))
     near = _obs(0.04)  # ... and stops there
-    acts = [copilot.act(near, release=False) for _ in range(10)]
+    acts = [copilot.act(near, _arm(False)) for _ in range(10)]
     assert np.allclose(acts[0], copilot.open_pose)  # needs STILL_S of stillness first
     assert copilot.state == "grasping" and np.allclose(acts[-1], 0.7) and controller.resets == 1
-    assert np.allclose(copilot.act(near, release=True), copilot.open_pose) and copilot.state == "releasing"
-    copilot.act(near, release=False)
+    assert np.allclose(copilot.act(near, _arm(True)), copilot.open_pose) and copilot.state == "releasing"
+    copilot.act(near, _arm(False))
     assert copilot.state == "releasing"  # still around the object: stays open, does not re-grasp
-    copilot.act(far, release=False)
+    copilot.act(far, _arm(False))
     assert copilot.state == "open"  # moved away: re-armed for another attempt
 
 
 def test_a_moving_hand_does_not_trigger():
     copilot = HandCopilot(HAND, _Closer(), ProximityTrigger(HAND, 1 / 30))
     for k in range(30):
-        copilot.act(_obs(0.04, ee_x=0.01 * k), release=False)  # 0.3 m/s sweep over the object
+        copilot.act(_obs(0.04, ee_x=0.01 * k), _arm(False))  # 0.3 m/s sweep over the object
     assert copilot.state == "open"
 
 
 def test_always_trigger_runs_the_policy_from_the_start():
     copilot = HandCopilot(HAND, _Closer(), AlwaysTrigger())
-    assert np.allclose(copilot.act(_obs(0.5), release=False), 0.7)
+    assert np.allclose(copilot.act(_obs(0.5), _arm(False)), 0.7)

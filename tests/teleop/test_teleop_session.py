@@ -12,16 +12,24 @@ import pytest
 from pipeline.config import TeleopConfig, replace
 from pipeline.control.ik import ArmIK
 from pipeline.data.mcap_convert import session_frames
-from pipeline.data.schema import Source, arm_hand_schema_for
+from pipeline.data.recording import arm_hand_schema_for
+from pipeline.data.schema import Source
 from pipeline.rollout.pick_place import default_spec, run_pick_place
+from pipeline.sessionlog.replay import ReplayInput
 from pipeline.sim.env import DexEnv, EnvOptions
+from pipeline.teleop.arm_slot import OperatorArm
+from pipeline.teleop.copilot import OperatorHand
 from pipeline.teleop.endpoint import UDPPoseEndpoint
+from pipeline.teleop.mapping import MappingLimits
 from pipeline.teleop.messages import VR_RATE_HZ
-from pipeline.teleop.replay import ReplayInput
 from pipeline.teleop.session import run_session
 
-LIMITS = TeleopConfig().limits()
+LIMITS = MappingLimits.from_config(TeleopConfig())
 OBJECT = "grey soda can"  # in the test catalog's arm_train split
+
+
+def operator_arm(op, sim, obs, realtime=False) -> OperatorArm:
+    return OperatorArm(op, ArmIK(sim.hand, 1 / VR_RATE_HZ), LIMITS, obs["arm_target"], sim.control_hz, realtime=realtime)
 
 
 @pytest.fixture(scope="module")
@@ -72,16 +80,16 @@ def test_log_converts_back_to_the_recorded_frames(shared_session, sim):
 def test_replay_drives_the_arm_through_the_same_session(shared_session, sim, catalog, arm_object):
     result, log = shared_session
     spec = default_spec(0, "shared", arm_object, 7)
-    from pipeline.control.force_adaptive import ForceAdaptiveController
+    from pipeline.control.slots import make_hand_policy
     from pipeline.seeding import derive_seed
     from pipeline.teleop.copilot import HandCopilot, ProximityTrigger
 
     env = DexEnv(replace(sim, render=False), catalog, EnvOptions(mode="arm", scene="pick_place", max_time_s=40))
     try:
         obs, _ = env.reset(seed=derive_seed(spec.seed, "scene"), options={"objects": [arm_object]})
-        copilot = HandCopilot(env.hand, ForceAdaptiveController(env.hand, spec.controller, env.dt), ProximityTrigger(env.hand, env.dt))
-        replay = ReplayInput(log)
-        replayed = run_session(env, obs, replay, copilot, ArmIK(sim.hand, 1 / VR_RATE_HZ), LIMITS, max_time_s=25.0)
+        policy = make_hand_policy("force_adaptive", hand=env.hand, dt=env.dt, params=spec.controller)
+        copilot = HandCopilot(env.hand, policy, ProximityTrigger(env.hand, env.dt))
+        replayed = run_session(env, obs, operator_arm(ReplayInput(log), sim, obs), copilot, max_time_s=25.0)
     finally:
         env.close()
     assert np.array_equal(replayed.frames["action"], result.frames["action"])
@@ -113,7 +121,7 @@ def test_a_stale_stream_holds_the_arm_and_re_engaging_re_anchors(sim, catalog, a
         obs, _ = env.reset(seed=3, options={"objects": [arm_object]})
         silent = (60, 150)  # input samples 60..149 missing: 1 s with no stream
         op = _Dropout(np.array([0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0]), silent)
-        result = run_session(env, obs, op, None, ArmIK(sim.hand, 1 / VR_RATE_HZ), LIMITS, max_time_s=3.0)
+        result = run_session(env, obs, operator_arm(op, sim, obs), OperatorHand(), max_time_s=3.0)
     finally:
         env.close()
     assert result.meta["stale_samples"] == 90 and result.meta["anchors"] == 2
@@ -135,7 +143,7 @@ def test_a_live_client_process_drives_the_arm_over_udp(sim, catalog, arm_object)
             deadline = time.monotonic() + 20
             while endpoint.read() is None and time.monotonic() < deadline:  # the client process starts up
                 time.sleep(0.01)
-            result = run_session(env, obs, endpoint, None, ArmIK(sim.hand, 1 / VR_RATE_HZ), LIMITS, max_time_s=2.5, realtime=True)
+            result = run_session(env, obs, operator_arm(endpoint, sim, obs, realtime=True), OperatorHand(), max_time_s=2.5)
             client.communicate(timeout=20)
             stats = endpoint.stats()
     finally:

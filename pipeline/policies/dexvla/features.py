@@ -8,13 +8,8 @@ from dataclasses import dataclass
 from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
 
+from pipeline.data.schema import ARM_PREFIX, HAND_PREFIX, OBS_TACTILE_FORCE, OBS_TACTILE_LATENT  # the data contract
 from pipeline.errors import ConfigError
-
-# Keys of the project's data contract (see ARCHITECTURE.md, "Data contracts").
-OBS_TACTILE_FORCE = "observation.tactile.force"  # (5, 3) float32, newtons: resultant per fingertip, f^{tac-f}
-OBS_TACTILE_LATENT = "observation.tactile.latent"  # (5, 128) float32: autoencoder latents, f^{tac-s}
-ARM_PREFIX = "arm."
-HAND_PREFIX = "hand."
 
 TACTILE_INPUTS = ("none", "force", "force_spatial")
 TACTILE_ROUTINGS = ("uniform", "phase_gated")

@@ -16,7 +16,7 @@ from .enhancement import ArmHandFeatureEnhancement, EnhancedFeatures, masked_mea
 from .features import camera_name, check_batch
 from .flow_matching import ActionExpert, FlowMatching
 from .language import InstructionEncoder
-from .tactile_routing import TactileEncoder, TactileRouting
+from .tactile_routing import TactileRouting, TactileTokenEncoder
 from .transformer import Transformer, padding_bias
 from .vision import CameraEncoder, ImageAugmentation
 
@@ -56,7 +56,7 @@ class DexVLAModel(nn.Module):
         )
         state_dim = int(config.input_features[inputs.state_key].shape[0]) if inputs.state_key else 0
         self.state_proj = nn.Linear(state_dim, d) if inputs.state_key else None
-        self.tactile_encoder: TactileEncoder | None = None
+        self.tactile_encoder: TactileTokenEncoder | None = None
         self.tactile_routing: TactileRouting | None = None
         if inputs.tactile_force_key:
             n_tips = int(config.input_features[inputs.tactile_force_key].shape[0])
@@ -65,7 +65,7 @@ class DexVLAModel(nn.Module):
                 if inputs.tactile_latent_key
                 else None
             )
-            self.tactile_encoder = TactileEncoder(n_tips, latent_dim, d)
+            self.tactile_encoder = TactileTokenEncoder(n_tips, latent_dim, d)
             self.tactile_routing = TactileRouting(
                 config.tactile_routing,
                 state_dim,

@@ -13,7 +13,9 @@ from pathlib import Path
 import numpy as np
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-from .features import OBS_TACTILE_FORCE, OBS_TACTILE_LATENT, camera_key
+from pipeline.data.schema import ACTION, OBS_STATE, OBS_TACTILE_FORCE, OBS_TACTILE_LATENT, OBS_TACTILE_RAW
+
+from .features import camera_key
 
 ARM_NAMES = tuple(
     f"arm.{j}" for j in ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
@@ -35,7 +37,6 @@ HAND_NAMES = tuple(
         "little_pip",
     )
 )
-OBS_TACTILE_RAW = "observation.tactile.raw"
 TASKS = ("pick up the red mug", "grasp the blue bottle", "pick up the yellow banana and place it in the bin")
 
 
@@ -50,8 +51,8 @@ def features(
     """LeRobot feature spec: arm-hand (state/action 18) or hand-only (12), cameras, tactile force/latent/raw."""
     names = list(ARM_NAMES + HAND_NAMES) if arm else list(HAND_NAMES)
     spec: dict[str, dict] = {
-        "observation.state": {"dtype": "float32", "shape": (len(names),), "names": names},
-        "action": {"dtype": "float32", "shape": (len(names),), "names": names},
+        OBS_STATE: {"dtype": "float32", "shape": (len(names),), "names": names},
+        ACTION: {"dtype": "float32", "shape": (len(names),), "names": names},
     }
     for cam in cameras:
         spec[camera_key(cam)] = {
@@ -123,9 +124,9 @@ def build(
             force[:, 2] = 8.0 * contact * gen.uniform(0.8, 1.2, size=5)
             force[:, :2] = gen.normal(scale=0.1 * contact, size=(5, 2))
             frame = {
-                "observation.state": _joints(t, reach_t, episode_length, arm_goal, closure)
+                OBS_STATE: _joints(t, reach_t, episode_length, arm_goal, closure)
                 + gen.normal(scale=0.01, size=n_arm + len(HAND_NAMES)).astype(np.float32),
-                "action": _joints(t + 1, reach_t, episode_length, arm_goal, closure),
+                ACTION: _joints(t + 1, reach_t, episode_length, arm_goal, closure),
                 "task": task,
             }
             for i, cam in enumerate(cameras):

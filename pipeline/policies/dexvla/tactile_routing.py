@@ -7,7 +7,7 @@ from torch import Tensor, nn
 from torch.nn import functional as F  # noqa: N812
 
 
-class TactileEncoder(nn.Module):
+class TactileTokenEncoder(nn.Module):
     """One token per fingertip from its resultant force and, optionally, its spatial tactile latent.
 
     force: (B, F, 3) normalised f^{tac-f}; latent: (B, F, D) normalised f^{tac-s} -> (B, F, dim).

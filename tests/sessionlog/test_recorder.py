@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from pipeline.data.mcap_convert import read_vr_samples, session_metadata
+from pipeline.sessionlog.format import pose_from_message, pose_message
+from pipeline.sessionlog.reader import read_vr_samples, session_metadata
+from pipeline.sessionlog.recorder import SessionRecorder
+from pipeline.sessionlog.replay import ReplayInput
 from pipeline.teleop.messages import VR_RATE_HZ, Buttons, VRSample
-from pipeline.teleop.log_format import pose_from_message, pose_message
-from pipeline.teleop.recorder import SessionRecorder
-from pipeline.teleop.replay import ReplayInput
 
 ARM = tuple(f"a{i}" for i in range(6))
 HAND = tuple(f"h{i}" for i in range(12))

@@ -5,16 +5,18 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.errors import ConfigError, DexcopilotError
+from pipeline.config import OperatorTimeModel
+from pipeline.errors import DexcopilotError
 from pipeline.seeding import rng as named_rng
+from pipeline.sim.hands.spec import HandSpec
+from pipeline.sim.ur3e_constants import JOINTS as ARM_JOINTS
 
-SOURCE = "simulated operator model (pipeline/teleop/workload.py); not measured on people"
-ARM_DOF = 6  # the UR3e's joints: what the operator commands under shared autonomy
-FULL_TELEOP_DOF = ARM_DOF + 12  # plus Xhand's 12 actuated joints under full teleoperation
+SOURCE = "simulated operator model (pipeline/operators/workload.py); not measured on people"
+ARM_DOF = len(ARM_JOINTS)  # the UR3e's joints: what the operator commands under shared autonomy
 SESSION_STREAM = "operator_session"  # the seeding stream compare() draws attempts from, for both conditions
 
 
@@ -48,27 +50,10 @@ class Attempt:
             raise WorkloadInputError(f"Attempt.success must be a bool, got {self.success!r}")
 
 
-@dataclass(frozen=True)
-class OperatorTimeModel:
-    """What the simulation does not measure: resets, re-attempts and fatigue. Assumptions, not calibrated on people;
-    the reasons for each default are in docs/operator_model.md."""
-
-    reset_s: float = 12.0  # a person puts the object(s) back and re-homes the arm between trajectories (~10-15 s)
-    retry_overhead_s: float = 6.0  # after a failure: back the arm off, re-open the hand, nudge the object back
-    max_attempts: int = 3  # attempts on one trajectory before the operator gives up on it and resets
-    fatigue_per_hour_per_dof: float = 0.005  # execution slows by this fraction per session hour per commanded DoF
-
-    def __post_init__(self) -> None:
-        for key in ("reset_s", "retry_overhead_s", "fatigue_per_hour_per_dof"):
-            value = getattr(self, key)
-            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value >= 0):
-                raise ConfigError(f"key 'operator_model.{key}': must be a finite number >= 0, got {value!r}")
-        m = self.max_attempts
-        if isinstance(m, bool) or not isinstance(m, numbers.Integral) or m < 1:
-            raise ConfigError(f"key 'operator_model.max_attempts': must be an integer >= 1, got {self.max_attempts!r}")
-
-    def as_dict(self) -> dict:
-        return asdict(self)
+def commanded_dof(hand: HandSpec, full_teleop: bool) -> int:
+    """DoF the operator commands: the arm's under shared autonomy, plus every actuated hand joint
+    under full teleoperation (Xhand: 6 + 12 = 18; coupled6: 6 + 6 = 12)."""
+    return ARM_DOF + (hand.n_actuators if full_teleop else 0)
 
 
 def fatigue_factor(model: OperatorTimeModel, session_h: float, dof: int) -> float:

@@ -14,9 +14,9 @@ from typing import Any
 import numpy as np
 from PIL import Image
 
-from pipeline.data.episodes import json_default
+from pipeline.artifacts import json_default
 
-LOG_FORMAT = 1  # bump when a topic, schema or field of the log changes
+LOG_FORMAT = 2  # bump when a topic, schema or field of the log changes (2: /events, handback)
 LOG_KEY_PREFIX = "log."  # metadata keys the recorder writes itself; callers may not use them
 SESSION_RECORD = "session"
 SUMMARY_RECORD = "summary"
@@ -37,6 +37,7 @@ TACTILE_RAW = "/tactile/raw"
 TACTILE_FORCE = "/tactile/resultant"
 TACTILE_SLIP = "/tactile/slip"
 LABELS = "/labels"
+EVENTS = "/events"
 CAMERA_PREFIX = "/camera/"
 
 POSE_SCHEMA = "foxglove.PoseInFrame"
@@ -47,6 +48,7 @@ JOINT_COMMAND_SCHEMA = "dexcopilot.JointCommand"
 JOINT_STATE_SCHEMA = "dexcopilot.JointState"
 TENSOR_SCHEMA = "dexcopilot.Tensor"
 LABELS_SCHEMA = "dexcopilot.Labels"
+EVENT_SCHEMA = "dexcopilot.Event"
 
 # ---------------------------------------------------------------- JSON schemas
 
@@ -98,10 +100,10 @@ SCHEMAS: dict[str, dict[str, Any]] = {
         VR_INPUT_SCHEMA, "VR controller buttons and hand tracking of one sample (its pose is on /vr/pose)",
         {
             "timestamp": _TIME, "seq": {"type": "integer"}, "t_sender": {"type": "number"},
-            "engage": {"type": "boolean"}, "release": {"type": "boolean"},
+            "engage": {"type": "boolean"}, "release": {"type": "boolean"}, "handback": {"type": "boolean"},
             "hand": {"type": ["array", "null"], "items": {"type": "number"}},
         },
-        ["timestamp", "seq", "t_sender", "engage", "release", "hand"],
+        ["timestamp", "seq", "t_sender", "engage", "release", "handback", "hand"],
     ),
     VR_STATUS_SCHEMA: _object(
         VR_STATUS_SCHEMA, "One per VR tick: stale is true when no fresh sample arrived (the arm holds)",
@@ -132,6 +134,10 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             "intervention": {"type": "boolean"},
         },
         ["timestamp", "arm_source", "hand_source", "intervention"],
+    ),
+    EVENT_SCHEMA: _object(
+        EVENT_SCHEMA, "Control of the arm changed hands: takeover (the operator took over from a policy) or handback",
+        {"timestamp": _TIME, "event": {"type": "string", "enum": ["takeover", "handback"]}}, ["timestamp", "event"],
     ),
 }  # fmt: skip
 

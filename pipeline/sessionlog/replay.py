@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from pipeline.data.mcap_convert import read_vr_samples
+from pipeline.sessionlog.reader import read_vr_samples
 from pipeline.teleop.messages import VR_RATE_HZ, Buttons, OperatorView, VRSample
 
 

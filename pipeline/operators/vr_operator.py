@@ -21,13 +21,13 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from pipeline.sim.grasp_planner import top_down_pregrasp
+from pipeline.control.grasp_planner import top_down_pregrasp
+from pipeline.control.trajectory import inverse, minimum_jerk, slerp, to_matrix, to_pose
+from pipeline.operators.hand_teleop import HandTeleoperator, HandTeleopParams
+from pipeline.operators.tremor import Tremor
 from pipeline.sim.hands.spec import HandSpec
 from pipeline.sim.physics import quat_from_axis_angle
-from pipeline.teleop.hand_teleop import HandTeleoperator, HandTeleopParams
-from pipeline.teleop.mapping import inverse, to_matrix, to_pose
 from pipeline.teleop.messages import VR_RATE_HZ, Buttons, OperatorView, VRSample
-from pipeline.teleop.motion import Tremor, minimum_jerk, slerp
 
 VARIANTS = ("shared", "full")
 GRASP_FAILED_HAND_RISE_M = 0.04  # the hand has risen this much ...

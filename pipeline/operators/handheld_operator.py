@@ -11,7 +11,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from pipeline.teleop.motion import Tremor, minimum_jerk
+from pipeline.control.trajectory import minimum_jerk
+from pipeline.operators.tremor import Tremor
 
 PHASES = ("approach", "grasp", "lift", "hold", "done")
 

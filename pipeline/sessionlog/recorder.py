@@ -22,7 +22,7 @@ import numpy as np
 from mcap.writer import CompressionType, Writer
 
 from pipeline.data.schema import Source
-from pipeline.teleop.log_format import (
+from pipeline.sessionlog.format import (
     ARM_ACTION,
     ARM_COMMAND,
     ARM_STATE,
@@ -30,6 +30,8 @@ from pipeline.teleop.log_format import (
     CAMERA_PREFIX,
     DEFAULT_CHUNK_BYTES,
     EE_POSE,
+    EVENT_SCHEMA,
+    EVENTS,
     HAND_COMMAND,
     HAND_STATE,
     IMAGE_SCHEMA,
@@ -98,7 +100,7 @@ class SessionRecorder:
         session = encode_metadata({**metadata, **own})  # before the file exists: bad metadata leaves nothing behind
         self.png_level = png_level
         self._last_t: dict[str, int] = {}
-        self._counts = {"vr": 0, "stale": 0, "arm": 0, "tick": 0}
+        self._counts = {"vr": 0, "stale": 0, "arm": 0, "tick": 0, "event": 0}
         self._first_tick: int | None = None
         self._last_tick: int | None = None
         self._closed = False
@@ -130,6 +132,7 @@ class SessionRecorder:
         for cam in self.cameras:
             self._channel(CAMERA_PREFIX + cam, IMAGE_SCHEMA, tick, frame_id=cam, unit="rgb")
         self._channel(LABELS, LABELS_SCHEMA, tick, unit="Source code")
+        self._channel(EVENTS, EVENT_SCHEMA, 0.0)
         self._writer.add_metadata(SESSION_RECORD, session)
 
     # ------------------------------------------------------------ streams
@@ -146,7 +149,8 @@ class SessionRecorder:
                 (VR_POSE, pose_message(ns, "vr", sample.pose)),
                 (VR_INPUT, {
                     "timestamp": stamp(ns), "seq": int(sample.seq), "t_sender": float(sample.t),
-                    "engage": bool(sample.buttons.engage), "release": bool(sample.buttons.release), "hand": hand,
+                    "engage": bool(sample.buttons.engage), "release": bool(sample.buttons.release),
+                    "handback": bool(sample.buttons.handback), "hand": hand,
                 }),
             ]  # fmt: skip
         self._write("vr", ns, msgs)
@@ -205,6 +209,13 @@ class SessionRecorder:
         self._first_tick = ns if self._first_tick is None else self._first_tick
         self._last_tick = ns
 
+    def event(self, t: float, name: str) -> None:
+        """Control of the arm changed hands at tick time `t`: "takeover" or "handback" (on /events)."""
+        if name not in ("takeover", "handback"):
+            raise ValueError(f"unknown session event {name!r}; known: takeover, handback")
+        ns = self._time("event", t)
+        self._write("event", ns, [(EVENTS, {"timestamp": stamp(ns), "event": name})])
+
     # ------------------------------------------------------------ closing
 
     def close(self, summary: dict[str, Any] | None = None) -> None:
@@ -218,6 +229,7 @@ class SessionRecorder:
             own = {
                 "log.n_ticks": self._counts["tick"], "log.n_vr_ticks": self._counts["vr"],
                 "log.n_stale": self._counts["stale"], "log.n_arm_commands": self._counts["arm"],
+                "log.n_events": self._counts["event"],
                 "log.duration_s": 0.0 if first is None or last is None else (last - first) / 1e9,
             }  # fmt: skip
             # lenient: a summary value JSON cannot hold must not cost the whole session's log

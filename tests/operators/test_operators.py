@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
+from pipeline.control.trajectory import minimum_jerk
+from pipeline.operators.hand_teleop import HandTeleoperator, HandTeleopParams
+from pipeline.operators.handheld_operator import HandheldOperator, HandheldOperatorParams
 from pipeline.sim.hand import hand_spec
-from pipeline.teleop.hand_teleop import HandTeleoperator, HandTeleopParams
-from pipeline.teleop.handheld_operator import HandheldOperator, HandheldOperatorParams
-from pipeline.teleop.motion import minimum_jerk
 
 DT = 1 / 30
 PREGRASP = np.array([0.05, 0.0, 0.1, 0.5, -0.5, 0.5, -0.5])
@@ -52,7 +52,7 @@ def test_hand_teleop_closes_to_its_level_and_ignores_touch():
     b = HandTeleoperator(hand, params, np.random.default_rng(0), DT)
     touch = np.ones((5, 10, 12, 3), dtype=np.float32)
     for _ in range(60):
-        qa, qb = a.act(None, None), b.act(None, touch)
+        qa, qb = a.act(None), b.act({"tactile_raw": touch})
     np.testing.assert_allclose(qa, qb)
     open_q = np.array([hand.open_pose[x.name] for x in hand.actuators])
     closed_q = np.array([hand.closed_pose[x.name] for x in hand.actuators])

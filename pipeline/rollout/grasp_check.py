@@ -2,22 +2,20 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from pipeline.config import GraspCheckConfig, SimConfig, replace
+from pipeline.control.grasp_planner import closing_synergy, top_down_pregrasp
+from pipeline.control.ik import ArmIK
+from pipeline.control.trajectory import minimum_jerk
+from pipeline.parallel import map_ordered
 from pipeline.seeding import derive_seed
 from pipeline.sim.env import DexEnv, EnvOptions, object_in_hand
-from pipeline.sim.grasp_planner import closing_synergy, top_down_pregrasp
-from pipeline.sim.objects import Catalog, load_catalog
-from pipeline.teleop.motion import minimum_jerk
+from pipeline.sim.objects import Catalog, cached_catalog, load_catalog
 from pipeline.sim.world import ARM_BASE_POS
 
 APPROACH_M = 0.08
@@ -48,8 +46,6 @@ class _PoseDriver:
     def __init__(self, env: DexEnv, obs: dict) -> None:
         self.arm = env.options.mode == "arm"
         if self.arm:
-            from pipeline.control.ik import ArmIK
-
             self.ik = ArmIK(env.sim.hand, env.dt)
             self.q = obs["arm_target"].astype(float)
 
@@ -140,7 +136,7 @@ def scripted_grasp(
 
 def _worker(args: tuple) -> GraspResult:
     sim, catalog_path, name, cfg, seed = args
-    return grasp_trial(sim, load_catalog(catalog_path), name, cfg, seed)
+    return grasp_trial(sim, cached_catalog(catalog_path), name, cfg, seed)
 
 
 def run_grasp_check(sim: SimConfig, catalog_path: Path, cfg: GraspCheckConfig, seed: int, workers: int) -> dict:
@@ -150,8 +146,7 @@ def run_grasp_check(sim: SimConfig, catalog_path: Path, cfg: GraspCheckConfig, s
     if cfg.max_objects:
         names = names[: cfg.max_objects]
     jobs = [(sim, str(catalog_path), n, cfg, seed) for n in names]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        results = list(tqdm(pool.map(_worker, jobs), total=len(jobs), desc="grasp check", unit="object"))
+    results = map_ordered(_worker, jobs, workers, desc="grasp check", unit="object")
     held = [r for r in results if r.held]
     by_family: dict[str, list[int]] = {}
     for r in results:
@@ -170,8 +165,3 @@ def run_grasp_check(sim: SimConfig, catalog_path: Path, cfg: GraspCheckConfig, s
         },
         "objects": [r.__dict__ for r in results],
     }
-
-
-def write_report(report: dict, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(report, indent=2) + "\n")

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from pipeline.config import TeleopConfig
+from pipeline.operators.vr_operator import SimulatedVROperator, VROperatorParams, sample_params
 from pipeline.sim.hand import hand_spec
-from pipeline.teleop.mapping import RelativeMotionMapping
+from pipeline.teleop.mapping import MappingLimits, RelativeMotionMapping
 from pipeline.teleop.messages import OperatorView
-from pipeline.teleop.vr_operator import SimulatedVROperator, VROperatorParams, sample_params
 
 HOME = np.array([0.05, 0.0, 0.22, 0.5, -0.5, 0.5, -0.5])
 OBJECT = np.array([0.03, -0.08, 0.035, 1.0, 0.0, 0.0, 0.0])
@@ -19,7 +19,7 @@ def _run(variant="shared", params=VROperatorParams(tremor_m=0.0), max_s=30.0):
     """Drive the operator against an ideal robot (the hand is where the mapping puts it) and a
     hand that closes 1 s after the grasp phase starts; the object follows the hand once lifted."""
     op = SimulatedVROperator(params, hand_spec("xhand"), (0.066, 0.066, 0.07), np.random.default_rng(0), variant, arm_base_xy=(-0.32, 0.0))
-    mapping = RelativeMotionMapping(TeleopConfig().limits(), 1 / op.rate_hz)
+    mapping = RelativeMotionMapping(MappingLimits.from_config(TeleopConfig()), 1 / op.rate_hz)
     ee, obj = HOME.copy(), OBJECT.copy()
     phases, poses, samples = [], [], []
     grasp_t = None

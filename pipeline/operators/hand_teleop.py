@@ -1,4 +1,4 @@
-"""Simulated human hand teleoperation: the operator's hand pose, retargeted to the 12 finger joints,
+"""Simulated human hand teleoperation: the operator's hand pose, retargeted to the hand's finger joints,
 as a data glove or hand tracker would send it. No tactile feedback reaches the operator.
 
 A model of the person: a reaction delay, a closing movement with human timing (minimum jerk over a
@@ -9,12 +9,14 @@ from the tracker.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from pipeline.control.trajectory import minimum_jerk
+from pipeline.seeding import rng as named_rng
 from pipeline.sim.hands.spec import HandSpec
-from pipeline.teleop.motion import minimum_jerk
 
 
 @dataclass(frozen=True)
@@ -46,8 +48,13 @@ def sample_params(rng: np.random.Generator, ranges: dict[str, tuple[float, float
     )
 
 
+def make_policy(hand: HandSpec, dt: float, seed: int = 0, params: HandTeleopParams | None = None) -> HandTeleoperator:
+    """Registry factory (`hand_teleop`): the simulated hand teleoperator, its noise seeded by `seed`."""
+    return HandTeleoperator(hand, params or HandTeleopParams(), named_rng(seed, "hand_teleop"), dt)
+
+
 class HandTeleoperator:
-    """Hand controller driven by the simulated operator: `reset()` at grasp start, `act()` per tick."""
+    """A HandPolicy driven by the simulated operator: `reset()` at grasp start, `act(obs)` per tick."""
 
     name = "hand_teleop"
 
@@ -62,11 +69,14 @@ class HandTeleoperator:
         self._lo, self._hi = np.minimum(self._open, self._closed), np.maximum(self._open, self._closed)
         self.reset()
 
-    def reset(self) -> None:
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new closing movement; `seed` re-seeds the tracker noise (None: the stream goes on)."""
         self.t = 0.0
+        if seed is not None:
+            self.rng = named_rng(seed, "hand_teleop")
 
-    def act(self, q_measured: np.ndarray | None = None, tactile_raw: np.ndarray | None = None) -> np.ndarray:
-        """(n_act,) joint targets; the measured state and touch are ignored (no feedback)."""
+    def act(self, obs: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
+        """(n_act,) joint targets; the observation is ignored (the operator feels no touch)."""
         p = self.p
         start = p.reaction_delay_s + np.where(self._thumb, p.thumb_lag_s, 0.0)
         progress = np.array([minimum_jerk((self.t - s) / p.close_s) for s in start])

@@ -2,9 +2,9 @@
 
 import numpy as np
 
+from pipeline.control.grasp_planner import palm_down_rotation
 from pipeline.control.ik import ArmIK
 from pipeline.sim import ur3e_constants as UR
-from pipeline.sim.grasp_planner import palm_down_rotation
 from pipeline.sim.physics import quat_from_matrix
 
 

@@ -5,19 +5,22 @@ import math
 import numpy as np
 import pytest
 
+from pipeline.config import OperatorTimeModel
 from pipeline.errors import ConfigError
-from pipeline.teleop.workload import (
+from pipeline.operators.workload import (
     ARM_DOF,
-    FULL_TELEOP_DOF,
     SOURCE,
     Attempt,
-    OperatorTimeModel,
     WorkloadInputError,
+    commanded_dof,
     compare,
     fatigue_factor,
     simulate_session,
     workload,
 )
+from pipeline.sim.hand import hand_spec
+
+FULL_TELEOP_DOF = commanded_dof(hand_spec("xhand"), full_teleop=True)
 
 NO_FATIGUE = OperatorTimeModel(reset_s=12.0, retry_overhead_s=6.0, max_attempts=3, fatigue_per_hour_per_dof=0.0)
 
@@ -177,3 +180,9 @@ def test_bad_pool_hours_and_model_are_clear_errors():
         with pytest.raises(ConfigError, match=field):
             OperatorTimeModel(**{field: value})
     assert issubclass(WorkloadInputError, ValueError) and issubclass(ConfigError, ValueError)
+
+
+def test_commanded_dof_follows_the_hand():
+    assert commanded_dof(hand_spec("xhand"), full_teleop=False) == ARM_DOF == 6
+    assert commanded_dof(hand_spec("xhand"), full_teleop=True) == 18
+    assert commanded_dof(hand_spec("coupled6"), full_teleop=True) == 12  # the coupled hand: 6 actuated joints

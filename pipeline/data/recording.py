@@ -1,0 +1,93 @@
+"""What one embodiment records: its dataset schemas, and the frame a tick's observation and actions become.
+
+The same functions build the frames a collection stages and the observation a policy reads in
+closed loop (`observation_features`), so training data and rollouts can never disagree on a key.
+`obs` is a `DexEnv` observation (`hand_qpos`, `hand_effort`, `tactile_raw`, `tactile_force`,
+`tactile_slip`, `arm_qpos` in arm mode, `image_<camera>` when rendered).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from pipeline.data.schema import (
+    ACTION,
+    ARM_SOURCE,
+    HAND_SOURCE,
+    INTERVENTION,
+    OBS_EFFORT,
+    OBS_STATE,
+    OBS_TACTILE_FORCE,
+    OBS_TACTILE_RAW,
+    OBS_TACTILE_SLIP,
+    DatasetSchema,
+    Source,
+    arm_hand_schema,
+    hand_demos_schema,
+    image_key,
+)
+from pipeline.sim.hands.spec import HandSpec
+from pipeline.sim.ur3e_constants import JOINTS as ARM_JOINTS
+
+Observation = Mapping[str, np.ndarray]
+
+
+def hand_demos_schema_for(hand: HandSpec) -> DatasetSchema:
+    """`hand_demos_schema` for a hand model of pipeline/sim/hands (e.g. `hand_spec("xhand")`)."""
+    return hand_demos_schema([a.joint for a in hand.actuators], hand.finger_names, (hand.pad.rows, hand.pad.cols))
+
+
+def arm_hand_schema_for(hand: HandSpec, cameras: Sequence[str], image_hw: tuple[int, int], video: bool = True) -> DatasetSchema:
+    """`arm_hand_schema` for the UR3e and a hand model of pipeline/sim/hands."""
+    return arm_hand_schema(
+        ARM_JOINTS, [a.joint for a in hand.actuators], hand.finger_names, cameras, image_hw, (hand.pad.rows, hand.pad.cols), video
+    )
+
+
+def observation_features(obs: Observation, arm: bool, cameras: Sequence[str] = ()) -> dict[str, np.ndarray]:
+    """The `observation.*` features of one tick: state is [arm | hand] joints with `arm`, else the hand's."""
+    state = np.concatenate([obs["arm_qpos"], obs["hand_qpos"]]) if arm else obs["hand_qpos"]
+    out = {
+        OBS_STATE: np.asarray(state, dtype=np.float32),
+        OBS_EFFORT: np.asarray(obs["hand_effort"], dtype=np.float32),
+        OBS_TACTILE_RAW: obs["tactile_raw"],
+        OBS_TACTILE_FORCE: obs["tactile_force"],
+        OBS_TACTILE_SLIP: obs["tactile_slip"],
+    }
+    for cam in cameras:
+        out[image_key(cam)] = obs[f"image_{cam}"]
+    return out
+
+
+def _code(value: int | bool) -> np.ndarray:
+    return np.array([int(value)], dtype=np.int64)
+
+
+def hand_frame(obs: Observation, action: np.ndarray, hand_source: Source) -> dict[str, np.ndarray]:
+    """One frame of the `hand_demos` schema: the hand's observation, its action and who produced it."""
+    return {
+        HAND_SOURCE: _code(hand_source),
+        **observation_features(obs, arm=False),
+        ACTION: np.asarray(action, dtype=np.float32),
+    }
+
+
+def arm_hand_frame(
+    obs: Observation, arm: np.ndarray, hand: np.ndarray, arm_source: Source, hand_source: Source, intervention: bool,
+    cameras: Sequence[str],
+) -> dict[str, np.ndarray]:  # fmt: skip
+    """One 30 Hz frame of the `arm_hand` schema from an observation and the actions issued at it."""
+    return {
+        **observation_features(obs, arm=True, cameras=cameras),
+        ACTION: np.concatenate([arm, hand]).astype(np.float32),
+        ARM_SOURCE: _code(arm_source),
+        HAND_SOURCE: _code(hand_source),
+        INTERVENTION: _code(intervention),
+    }
+
+
+def stack_frames(rows: Sequence[Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Per-tick frames -> one episode's `(T, *shape)` arrays keyed by feature ({} for no frames)."""
+    return {k: np.stack([r[k] for r in rows]) for k in rows[0]} if rows else {}

@@ -1,0 +1,157 @@
+"""Any LeRobot `PreTrainedPolicy` with its pre/post processors in the hand or the arm slot.
+
+A checkpoint folder (`.../pretrained_model`, as `pipeline.policies.train` and `lerobot-train`
+write it) is loaded once per process; each tick the env observation becomes the features the
+policy was trained on (`pipeline.data.recording.observation_features`, the same code that recorded
+its dataset: hand-only state for a hand policy, [arm | hand] for an arm-hand one), goes through
+the preprocessor, `select_action` (which replans a chunk every `n_action_steps`) and the
+postprocessor. DexGrasp-VLA is the hand case. For pi_uni in both slots, load it once
+(`load_policy`) and wrap that one object in `ArmView` and `HandView`: the two views then share one
+action per observation (the registry factories each load their own wrapper, for one slot).
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+import pipeline.policies.dexvla  # noqa: F401  (registers the dexvla policy type with LeRobot)
+from pipeline.data.recording import observation_features
+from pipeline.data.schema import ACTION, OBS_IMAGES_PREFIX, OBS_STATE, OBS_TACTILE_LATENT, OBS_TACTILE_RAW
+from pipeline.errors import ConfigError
+from pipeline.sim.hands.spec import HandSpec
+
+ARM_DOF = 6
+
+
+@functools.lru_cache(maxsize=4)
+def _load(path: str, mtime_ns: int) -> tuple[Any, Any, Any]:
+    from lerobot.configs import PreTrainedConfig
+    from lerobot.policies.factory import get_policy_class, make_pre_post_processors
+
+    config = PreTrainedConfig.from_pretrained(path)
+    policy = get_policy_class(config.type).from_pretrained(path)
+    policy.eval()
+    pre, post = make_pre_post_processors(policy.config, pretrained_path=path)
+    return policy, pre, post
+
+
+class LeRobotPolicy:
+    """One LeRobot policy stepping on env observations; `act(obs)` gives its whole action (A,) float64.
+
+    task: the language instruction given with every frame. tactile_encoder: the tactile autoencoder
+    (`TactileEncoder`) when the policy reads `observation.tactile.latent`.
+    """
+
+    def __init__(self, policy: Any, preprocessor: Any, postprocessor: Any, task: str, tactile_encoder: Any = None) -> None:
+        self.policy, self.pre, self.post, self.task = policy, preprocessor, postprocessor, task
+        features = dict(policy.config.input_features)
+        self.cameras = tuple(k.removeprefix(OBS_IMAGES_PREFIX) for k in features if k.startswith(OBS_IMAGES_PREFIX))
+        self.keys = tuple(features)
+        if OBS_TACTILE_LATENT in features and tactile_encoder is None:
+            raise ConfigError(f"this policy reads {OBS_TACTILE_LATENT!r}: pass tactile_encoder= (models/tactile_ae/encoder.pt)")
+        self.tactile_encoder = tactile_encoder
+        self.action_dim = int(policy.config.output_features[ACTION].shape[0])
+        self._generator = torch.Generator()
+        self._last: tuple[int, np.ndarray] | None = None
+
+    def reset(self, seed: int | None = None) -> None:
+        """Drop the planned chunk; `seed` re-seeds the flow-matching noise."""
+        self.policy.reset()
+        self._last = None
+        if seed is not None:
+            self._generator.manual_seed(int(seed))
+
+    def act(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The policy's (A,) action for this observation, computed once per observation object."""
+        if self._last is not None and self._last[0] == id(obs):
+            return self._last[1]
+        frame = self._frame(obs)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(int(torch.randint(0, 2**31 - 1, (1,), generator=self._generator)))
+            action = self.post(self.policy.select_action(self.pre(frame)))
+        out = action.reshape(-1).detach().cpu().numpy().astype(np.float64)
+        self._last = (id(obs), out)
+        return out
+
+    def _frame(self, obs: Mapping[str, np.ndarray]) -> dict[str, Any]:
+        arm = "arm_qpos" in obs and int(self.policy.config.input_features[OBS_STATE].shape[0]) == ARM_DOF + len(obs["hand_qpos"])
+        features = observation_features(obs, arm=arm, cameras=self.cameras)
+        if OBS_TACTILE_LATENT in self.keys:
+            features[OBS_TACTILE_LATENT] = self.tactile_encoder.encode(np.asarray(features[OBS_TACTILE_RAW], dtype=np.float32))
+        missing = [k for k in self.keys if k not in features]
+        if missing:
+            raise ConfigError(f"the policy reads {missing}, which the env observation does not give (render the cameras?)")
+        frame: dict[str, Any] = {"task": self.task}
+        for k in self.keys:
+            v = np.asarray(features[k])
+            if k.startswith(OBS_IMAGES_PREFIX):  # HWC uint8 -> CHW float in [0, 1], as LeRobot datasets give them
+                frame[k] = torch.from_numpy(np.ascontiguousarray(v.transpose(2, 0, 1))).float() / 255.0
+            else:
+                frame[k] = torch.from_numpy(v.astype(np.float32))
+        return frame
+
+
+class HandView:
+    """The hand part of a LeRobot policy's action as a HandPolicy (its last n_hand dims)."""
+
+    name = "lerobot"
+
+    def __init__(self, policy: LeRobotPolicy, n_hand: int) -> None:
+        if policy.action_dim not in (n_hand, ARM_DOF + n_hand):
+            raise ConfigError(f"a policy with {policy.action_dim}-dim actions cannot drive a {n_hand}-joint hand")
+        self.policy, self.n_hand = policy, n_hand
+
+    def reset(self, seed: int | None = None) -> None:
+        self.policy.reset(seed)
+
+    def act(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        return self.policy.act(obs)[-self.n_hand :]
+
+
+class ArmView:
+    """The arm part ([arm | hand] actions: the first 6 dims) of an arm-hand LeRobot policy as an ArmPolicy."""
+
+    name = "lerobot"
+
+    def __init__(self, policy: LeRobotPolicy, n_hand: int) -> None:
+        if policy.action_dim != ARM_DOF + n_hand:
+            raise ConfigError(f"an arm policy needs [arm ({ARM_DOF}) | hand ({n_hand})] actions, this one has {policy.action_dim}")
+        self.policy = policy
+
+    def reset(self, seed: int | None = None) -> None:
+        self.policy.reset(seed)
+
+    def act(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        return self.policy.act(obs)[:ARM_DOF]
+
+
+def load_policy(path: str | Path, task: str, tactile_encoder: str | Path | None = None, seed: int = 0) -> LeRobotPolicy:
+    """The policy saved at `path` (loaded once per process), ready to step; `seed` seeds its noise."""
+    p = Path(path)
+    if not (p / "config.json").is_file():
+        raise ConfigError(f"{p}: not a LeRobot pretrained_model folder (no config.json); point at a checkpoint's pretrained_model/")
+    policy, pre, post = _load(str(p.resolve()), (p / "config.json").stat().st_mtime_ns)
+    encoder = None
+    if tactile_encoder is not None:
+        from pipeline.policies.tactile_ae import TactileEncoder
+
+        encoder = TactileEncoder.load(tactile_encoder)
+    out = LeRobotPolicy(policy, pre, post, task, encoder)
+    out.reset(seed)
+    return out
+
+
+def make_hand_policy(hand: HandSpec, dt: float, seed: int = 0, *, path: str | Path, task: str, tactile_encoder: str | Path | None = None) -> HandView:
+    """Registry factory (hand slot, `lerobot`): DexGrasp-VLA or any LeRobot policy whose action ends with the hand's joints."""
+    return HandView(load_policy(path, task, tactile_encoder, seed), hand.n_actuators)
+
+
+def make_arm_policy(hand: HandSpec, dt: float, seed: int = 0, *, path: str | Path, task: str, tactile_encoder: str | Path | None = None) -> ArmView:
+    """Registry factory (arm slot, `lerobot`): the arm part of an arm-hand LeRobot policy such as pi_uni."""
+    return ArmView(load_policy(path, task, tactile_encoder, seed), hand.n_actuators)
