@@ -16,11 +16,10 @@ import statistics
 import sys
 import time
 from datetime import datetime, timezone
+from importlib.metadata import version
 from pathlib import Path
 
-import mujoco
-
-import pipeline  # noqa: F401  (sets MUJOCO_GL before mujoco is first imported)
+import pipeline  # noqa: F401, I001  (sets MUJOCO_GL before mujoco is first imported)
 from pipeline.artifacts import write_json
 from pipeline.config import GraspCheckConfig, replace
 from pipeline.params import load_params
@@ -106,7 +105,7 @@ def main() -> None:
             "command": "python -m benchmarks.sim",
             "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores, pinned to 1".strip(),
-            "mujoco": mujoco.__version__,
+            "mujoco": version("mujoco"),
             "python": platform.python_version(),
             "image_size": [params.sim.image_height, params.sim.image_width],
             "substeps": params.sim.substeps,
