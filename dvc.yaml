@@ -34,6 +34,7 @@ stages:
       - pipeline/config.py
       - pipeline/control
       - pipeline/errors.py
+      - pipeline/guard.py
       - pipeline/parallel.py
       - pipeline/params.py
       - pipeline/paths.py
@@ -68,6 +69,7 @@ stages:
       - pipeline/data/schema.py
       - pipeline/data/validate.py
       - pipeline/errors.py
+      - pipeline/guard.py
       - pipeline/eval
       - pipeline/operators
       - pipeline/parallel.py
@@ -189,6 +191,7 @@ stages:
       - pipeline/data/schema.py
       - pipeline/data/validate.py
       - pipeline/errors.py
+      - pipeline/guard.py
       - pipeline/eval
       - pipeline/operators
       - pipeline/parallel.py
@@ -232,6 +235,7 @@ stages:
       - pipeline/config.py
       - pipeline/control
       - pipeline/errors.py
+      - pipeline/guard.py
       - pipeline/parallel.py
       - pipeline/params.py
       - pipeline/paths.py
@@ -263,6 +267,7 @@ stages:
       - pipeline/data/schema.py
       - pipeline/data/validate.py
       - pipeline/errors.py
+      - pipeline/guard.py
       - pipeline/eval
       - pipeline/operators
       - pipeline/parallel.py
@@ -313,6 +318,7 @@ stages:
       - pipeline/data/recording.py
       - pipeline/data/schema.py
       - pipeline/errors.py
+      - pipeline/guard.py
       - pipeline/operators
       - pipeline/parallel.py
       - pipeline/params.py

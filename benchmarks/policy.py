@@ -26,6 +26,7 @@ import torch  # noqa: E402
 from lerobot.configs import FeatureType, PolicyFeature  # noqa: E402
 from lerobot.policies.factory import make_pre_post_processors  # noqa: E402
 
+from pipeline.errors import exit_on_error  # noqa: E402
 from pipeline.paths import BENCH_POLICY  # noqa: E402
 from pipeline.policies.dexvla import DexVLAConfig, DexVLAPolicy, synthetic  # noqa: E402
 from pipeline.policies.train import train  # noqa: E402
@@ -281,4 +282,4 @@ def _cpu_name() -> str:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

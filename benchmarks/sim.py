@@ -22,6 +22,7 @@ from pathlib import Path
 import pipeline  # noqa: F401, I001  (sets MUJOCO_GL before mujoco is first imported)
 from pipeline.artifacts import write_json
 from pipeline.config import GraspCheckConfig, replace
+from pipeline.errors import exit_on_error
 from pipeline.params import load_params
 from pipeline.paths import BENCH_SIM, CATALOG, GRASP_CHECK_REPORT
 from pipeline.rollout.grasp_check import scripted_grasp
@@ -121,4 +122,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

@@ -26,6 +26,7 @@ from pipeline.artifacts import write_json
 from pipeline.control.grasp_planner import palm_down_rotation
 from pipeline.control.ik import ArmIK
 from pipeline.control.trajectory import minimum_jerk
+from pipeline.errors import exit_on_error
 from pipeline.params import load_params
 from pipeline.paths import BENCH_TELEOP
 from pipeline.sim import ur3e_constants as UR
@@ -114,4 +115,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Callable
+from typing import TypeVar
+
+T = TypeVar("T")
+
 
 class DexcopilotError(Exception):
     """Base of every error this project raises on purpose."""
@@ -23,6 +29,20 @@ class UnknownNameError(DexcopilotError, KeyError):
     def __str__(self) -> str:  # KeyError would repr() the message
         return str(self.args[0])
 
+    def __reduce__(self) -> tuple:  # raised in a worker process, it is pickled back to the parent
+        return (type(self), (self.kind, self.name, self.known))
+
 
 class DatasetError(DexcopilotError):
     """A dataset failed validation (schema, shapes, NaN, timestamps)."""
+
+
+def exit_on_error(main: Callable[[], T]) -> T:
+    """Run an entry point (a stage, a benchmark, a CLI): a DexcopilotError (a bad param, a missing or
+    damaged input, also one raised in a worker process) ends it with one `error: ...` line on stderr
+    and exit status 2, without a traceback; anything else is a bug and keeps its traceback."""
+    try:
+        return main()
+    except DexcopilotError as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(2)

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from pipeline.artifacts import write_json
+from pipeline.errors import exit_on_error
 from pipeline.parallel import worker_count
 from pipeline.paths import CATALOG, GRASP_CHECK_REPORT
 from pipeline.rollout.grasp_check import run_grasp_check
@@ -20,4 +21,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

@@ -12,6 +12,7 @@ import time
 from dataclasses import asdict
 
 from pipeline.artifacts import write_json
+from pipeline.errors import exit_on_error
 from pipeline.parallel import worker_count
 from pipeline.paths import HAND_DEMOS, HAND_DEMOS_METRICS
 from pipeline.reports.collection import collection_report
@@ -27,11 +28,11 @@ def main() -> None:
     card = {"description": __doc__.strip(), "params": {"seed": params.seed, "hand_demos": asdict(params.hand_demos), "sim": asdict(params.sim)},
             "note": "teleop episodes come from a simulated hand-teleoperation operator model"}  # fmt: skip
     run = collect_hand_demos(params, HAND_DEMOS, card, worker_count(params.hand_demos.workers))
-    report = collection_report(run.metas, run.dataset, run.collection, NOTE)
+    report = collection_report(run.metas, run.rejected, run.dataset, run.collection, NOTE)
     report["wall_time_s"] = round(time.time() - started, 1)
     write_json(HAND_DEMOS_METRICS, report)
     print(json.dumps(report))
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

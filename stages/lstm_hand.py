@@ -14,6 +14,7 @@ import numpy as np
 
 from pipeline.artifacts import write_curve, write_json
 from pipeline.data.read import episode_rows, open_dataset
+from pipeline.errors import exit_on_error
 from pipeline.paths import HAND_DEMOS, LSTM_HAND_CURVE, LSTM_HAND_MODEL, LSTM_HAND_TRAIN_METRICS
 from pipeline.policies.hand_data import HandDims, HandFrames
 from pipeline.policies.lstm_hand_train import train_lstm_hand
@@ -42,4 +43,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

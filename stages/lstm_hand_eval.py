@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 
 from pipeline.artifacts import write_json
+from pipeline.errors import exit_on_error
 from pipeline.eval.hand_grasp import Contender, baselines, evaluate
 from pipeline.parallel import worker_count
 from pipeline.paths import CATALOG, LSTM_HAND_EVAL_METRICS, LSTM_HAND_EVAL_PLOT, LSTM_HAND_MODEL
@@ -31,4 +32,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

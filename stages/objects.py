@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from pipeline.artifacts import write_json
+from pipeline.errors import exit_on_error
 from pipeline.paths import CATALOG, OBJECTS_SUMMARY
 from pipeline.sim.objects import catalog_summary, load_catalog, make_catalog, save_catalog
 from stages._common import parse
@@ -20,4 +21,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

@@ -11,6 +11,7 @@ import json
 
 from pipeline.artifacts import write_curve, write_json
 from pipeline.data.read import open_dataset
+from pipeline.errors import exit_on_error
 from pipeline.paths import HAND_DEMOS, TACTILE_AE_CURVE, TACTILE_AE_METRICS, TACTILE_AE_MODEL
 from pipeline.policies.hand_data import HandDims, HandFrames
 from pipeline.policies.tactile_ae_train import train_tactile_ae
@@ -34,4 +35,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

@@ -14,6 +14,7 @@ import json
 import time
 
 from pipeline.artifacts import write_json
+from pipeline.errors import exit_on_error
 from pipeline.parallel import worker_count
 from pipeline.paths import TELEOP_DEMO_METRICS, TELEOP_DEMO_PLOT
 from pipeline.reports.teleop_demo import plot, report
@@ -34,4 +35,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

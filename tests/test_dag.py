@@ -41,14 +41,16 @@ def test_dvc_repro_smoke_profile(tmp_path):
     assert "Running stage 'grasp_check'" in first.stdout
     report = json.loads((tmp_path / "reports/sim/grasp_check.json").read_text())
     assert report["summary"]["objects"] == 6 and len(report["objects"]) == 6
+    assert report["summary"]["sim_unstable"] == 0
     demos = json.loads((tmp_path / "reports/hand_demos/metrics.json").read_text())
-    assert demos["episodes"] == 10 and demos["collection"]["collected"] == 10
+    assert demos["episodes"] == 10 and demos["collection"]["collected"] == 10 and demos["rejected"]["episodes"] == 0
     assert (tmp_path / "data/hand_demos/meta/info.json").is_file() and (tmp_path / "models/tactile_ae/encoder.pt").is_file()
     lstm = json.loads((tmp_path / "reports/lstm_hand/metrics.json").read_text())
     assert {"lstm/hand_train", "force_adaptive/unseen", "hand_teleop/unseen"} <= set(lstm["summary"])
     assert (tmp_path / "reports/lstm_hand/success.png").stat().st_size > 1000
     teleop = json.loads((tmp_path / "reports/teleop_demo/metrics.json").read_text())
     assert set(teleop["variants"]) == {"shared", "full"} and teleop["variants"]["shared"]["success"]["trials"] == 2
+    assert all(v["rejected"]["episodes"] == 0 for v in teleop["variants"].values())
     assert teleop["mcap_roundtrip"]["shared"]["identical"] == 2 and "simulated operator model" in teleop["operator_time"]["source"]
     assert len(list((tmp_path / "data/teleop_demo/logs").glob("*.mcap"))) == 4
     assert (tmp_path / "data/teleop_demo/shared_autonomy/meta/info.json").is_file()

@@ -10,6 +10,8 @@ evaluation, the shared-autonomy copilot and rollouts never switch on a policy's 
 Registry entries are "module:factory" strings, imported only when that name is built (so a rollout of
 the force-adaptive controller does not load torch). A factory takes `(hand, dt, seed, **options)`:
 `seed` seeds whatever the policy draws (a simulated operator's noise, a flow-matching sample).
+Every policy built here is wrapped in the finite-value guard (pipeline/guard.py): an action with NaN,
+Inf or the wrong shape is replaced by its last good one (or the env's current target) and counted.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from pipeline.errors import UnknownNameError
+from pipeline.guard import CommandGuard
 from pipeline.sim.hands.spec import HandSpec
 
 Observation = Mapping[str, np.ndarray]
@@ -62,14 +65,44 @@ ARM_POLICIES: dict[str, str] = {
 }
 
 
+class GuardedPolicy:
+    """A policy whose every action passes the finite-value guard. Attributes of the wrapped policy
+    (`done`, `policy`, ...) read through; `rejected` counts the actions that were replaced."""
+
+    def __init__(self, policy: Any, width: int, hold_key: str, stream: bool = False) -> None:
+        self.policy, self.width, self.hold_key, self.stream = policy, width, hold_key, stream
+        self.guard = CommandGuard()
+
+    @property
+    def name(self) -> str:
+        return self.policy.name
+
+    @property
+    def rejected(self) -> int:
+        return sum(self.guard.rejected.values())
+
+    def __getattr__(self, key: str) -> Any:
+        return getattr(self.__dict__["policy"], key)
+
+    def reset(self, seed: int | None = None) -> None:
+        self.policy.reset(seed)
+
+    def act(self, obs: Observation) -> np.ndarray:
+        out = self.policy.act(obs)
+        shape = np.shape(out) if self.stream and len(np.shape(out)) == 2 else (self.width,)  # arm: (k, 6) streams too
+        return self.guard(self.name, out, shape, hold=np.asarray(obs[self.hold_key], dtype=float))  # type: ignore[return-value]
+
+
 def make_hand_policy(name: str, *, hand: HandSpec, dt: float, seed: int = 0, **options: Any) -> HandPolicy:
-    """The hand policy registered as `name`, built for `hand` at control period `dt` (s)."""
-    return _factory(HAND_POLICIES, "hand policy", name)(hand=hand, dt=dt, seed=seed, **options)
+    """The hand policy registered as `name`, built for `hand` at control period `dt` (s), guarded."""
+    policy = _factory(HAND_POLICIES, "hand policy", name)(hand=hand, dt=dt, seed=seed, **options)
+    return GuardedPolicy(policy, hand.n_actuators, "hand_target")
 
 
 def make_arm_policy(name: str, *, hand: HandSpec, dt: float, seed: int = 0, **options: Any) -> ArmPolicy:
-    """The arm policy registered as `name` (`hand`: the hand on the arm, for policies that read it)."""
-    return _factory(ARM_POLICIES, "arm policy", name)(hand=hand, dt=dt, seed=seed, **options)
+    """The arm policy registered as `name` (`hand`: the hand on the arm, for policies that read it), guarded."""
+    policy = _factory(ARM_POLICIES, "arm policy", name)(hand=hand, dt=dt, seed=seed, **options)
+    return GuardedPolicy(policy, 6, "arm_target", stream=True)
 
 
 def policy_module(registry: Mapping[str, str], name: str) -> str:

@@ -8,6 +8,10 @@ without sidecar: `done_indices()` ignores them and `clean_partial()` removes the
 
 Worker processes may `put` different indices into one store concurrently. Call `clean_partial()`
 once before the workers start, never while they run (it would remove their in-flight files).
+
+An episode that must not reach a dataset (its physics went unstable, a frame holds NaN or an
+impossible value) is `reject`ed instead: `episode_<index:06d>.rejected.json` records why. It is
+never a finished episode, so a rerun collects it again, and the marker goes once it is put.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import json
 import os
 import re
 import tempfile
+import zipfile
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -29,6 +34,7 @@ from pipeline.errors import DatasetError
 
 STORE_FORMAT = 1
 _NAME = re.compile(r"^episode_(\d{6,})\.(npz|json)$")
+_REJECTED = re.compile(r"^episode_(\d{6,})\.rejected\.json$")
 
 
 @dataclass(frozen=True)
@@ -40,7 +46,8 @@ class EpisodeMeta:
     stored on every frame; success: the episode's headline success (e.g. the grasp held);
     signals: every success signal by name (`SuccessSignals.as_dict()`); params: the controller or
     operator parameters that produced the episode; seed: the env reset seed; events: where control
-    of the arm changed hands (an operator's takeover from a policy, a hand-back), by frame.
+    of the arm changed hands (an operator's takeover from a policy, a hand-back), by frame; health:
+    the episode's physics warnings and rejected commands.
     """
 
     index: int
@@ -52,6 +59,12 @@ class EpisodeMeta:
     signals: dict[str, bool | float] = field(default_factory=dict)
     params: dict[str, Any] = field(default_factory=dict)
     events: list[dict[str, Any]] = field(default_factory=list)  # control changes: {"frame", "t_s", "event"}
+    health: dict[str, Any] = field(default_factory=dict)  # physics health and rejected commands (sim/health.py)
+
+    @property
+    def invalid_reason(self) -> str:
+        """Why this episode must stay out of every dataset ("" when it may go in): unstable physics."""
+        return str(self.health.get("reason", "")) if self.health.get("unstable") else ""
 
     def __post_init__(self) -> None:
         if not isinstance(self.index, int) or self.index < 0:
@@ -136,7 +149,46 @@ class EpisodeStore:
         npz = self._path(meta.index, "npz")
         _atomic_write(npz, lambda f: np.savez_compressed(f, allow_pickle=False, **arrays))  # type: ignore[arg-type]
         _atomic_write(self._path(meta.index, "json"), lambda f: f.write(text))
+        self._rejected_path(meta.index).unlink(missing_ok=True)
         return npz
+
+    def reject(self, meta: EpisodeMeta, kind: str, reason: str) -> Path:
+        """Record that episode `meta.index` ran but must not be staged (`kind`: "sim_unstable" or
+        "invalid_frame"; `reason` says why); whatever was staged for it goes. It stays out of
+        `done_indices()`, so a rerun collects it again."""
+        self.remove(meta.index)
+        path = self._rejected_path(meta.index)
+        record = {"store_format": STORE_FORMAT, **meta.to_json(), "kind": kind, "reason": reason}
+        _atomic_write(path, lambda f: f.write(json.dumps(record, indent=1, sort_keys=True, default=json_default).encode()))
+        return path
+
+    def rejected(self) -> dict[int, dict[str, Any]]:
+        """Rejected episodes by index: their metadata, `kind` and `reason`."""
+        out = {}
+        for p in sorted(self.root.iterdir()):
+            if (m := _REJECTED.match(p.name)) is not None:
+                out[int(m[1])] = json.loads(p.read_text())
+        return out
+
+    def verify(self, index: int) -> str:
+        """"" when episode `index`'s arrays file is whole (its zip directory reads); else why not.
+        Cheap: it reads the directory at the end of the file, not the arrays."""
+        path = self._path(index, "npz")
+        try:
+            with zipfile.ZipFile(path) as z:
+                names = z.namelist()
+        except (OSError, zipfile.BadZipFile, EOFError) as e:
+            return f"{path}: unreadable ({type(e).__name__}: {e})"
+        keys = sorted(n.removesuffix(".npy") for n in names)
+        if keys != sorted(self._sidecar(index)["keys"]):
+            return f"{path}: holds {keys}, its sidecar lists {sorted(self._sidecar(index)['keys'])}"
+        return ""
+
+    def _rejected_path(self, index: int) -> Path:
+        return self.root / f"episode_{index:06d}.rejected.json"
+
+    def unreject(self, index: int) -> None:
+        self._rejected_path(index).unlink(missing_ok=True)
 
     def remove(self, index: int) -> bool:
         """Unstage episode `index` (e.g. its spec changed); return whether it was staged. Sidecar first,
@@ -190,7 +242,7 @@ class EpisodeStore:
         try:
             with np.load(path, allow_pickle=False) as z:
                 frames = {k: z[k] for k in z.files}
-        except (OSError, ValueError) as e:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
             raise DatasetError(
                 f"{path}: cannot read staged episode {index} ({e}); delete it and collect it again"
             ) from None

@@ -46,6 +46,13 @@ INTERVENTION = PROVENANCE_PREFIX + "intervention"
 LEROBOT_RESERVED = ("task", "timestamp", "frame_index", "episode_index", "index", "task_index")
 TAXEL_COMPONENTS = ("normal", "shear_1", "shear_2")  # taxel frame; shear_1 runs proximal -> distal
 TIP_AXES = ("x", "y", "z")  # fingertip body frame
+# The largest magnitude a recorded value of each unit can have in a healthy episode: far above what a
+# grasp produces (joints stay within one turn, fingertips see tens of newtons), far below a blow-up.
+MAX_ABS_BY_UNIT = {"rad": 7.0, "N m": 100.0, "N": 1000.0, "m/s": 50.0}
+
+
+class FrameValueError(DatasetError):
+    """A frame holds a value no healthy episode records: NaN, Inf, out of range, or an unknown code."""
 
 
 class Source(IntEnum):
@@ -136,7 +143,9 @@ class DatasetSchema:
 
         A shape-(1,) feature may be given as `(T,)`; it comes back as `(T, 1)`. Raises DatasetError
         naming `where` (e.g. the episode) and the feature on a missing/extra key, a wrong dtype or
-        shape, or arrays of different lengths.
+        shape, or arrays of different lengths; FrameValueError (naming the frames) on NaN or Inf, a
+        magnitude beyond MAX_ABS_BY_UNIT for the feature's unit, or a provenance code that is not a
+        `Source` (or a flag that is not 0/1).
         """
         missing = [k for k in self.keys if k not in frames]
         extra = sorted(set(frames) - set(self.keys))
@@ -162,7 +171,32 @@ class DatasetSchema:
             out[f.key] = a
         if len(set(lengths.values())) != 1 or 0 in lengths.values():
             raise DatasetError(f"{where}: every feature needs the same number of frames (>= 1), got {lengths}")
+        for f in self.features:
+            _check_values(where, f, out[f.key])
         return out
+
+
+def _check_values(where: str, f: FeatureSpec, a: np.ndarray) -> None:
+    if f.is_visual:
+        return
+    flat = a.reshape(len(a), -1)
+    if np.issubdtype(a.dtype, np.floating):
+        bad = ~np.isfinite(flat).all(axis=1)
+        if bad.any():
+            frames = np.flatnonzero(bad)
+            raise FrameValueError(f"{where}: feature '{f.key}' has NaN/Inf at frames {frames[:10].tolist()} ({frames.size} frames)")
+        limit = MAX_ABS_BY_UNIT.get(f.unit)
+        if limit is not None and (over := np.abs(flat).max(axis=1) > limit).any():
+            i = int(np.flatnonzero(over)[0])
+            raise FrameValueError(
+                f"{where}: feature '{f.key}' reaches {float(np.abs(flat[i]).max()):.4g} {f.unit} at frame {i}, beyond the "
+                f"{limit:g} {f.unit} no healthy episode exceeds ({int(over.sum())} frames)"
+            )
+    elif f.unit in ("enum", "flag"):
+        allowed = {s.value for s in Source} if f.unit == "enum" else {0, 1}
+        unknown = sorted(set(np.unique(flat).tolist()) - allowed)
+        if unknown:
+            raise FrameValueError(f"{where}: feature '{f.key}' has codes {unknown[:10]}; allowed: {sorted(allowed)}")
 
 
 # ---------------------------------------------------------------- feature builders

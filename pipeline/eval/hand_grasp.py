@@ -60,7 +60,8 @@ def _trial(job: tuple[SimConfig, str, Contender, HandDemoSpec, str]) -> dict[str
     policy = make_hand_policy(contender.policy, hand=hand, dt=1.0 / sim.control_hz, seed=spec.seed, **options)
     m = run_hand_demo(sim, cached_catalog(catalog_path), spec, policy=policy).meta
     return {"policy": contender.policy, "split": split, "object": spec.object, "trial": spec.index, "success": m["success"],
-            "hold_force_n": m["hold_force_n"], "hold_slip_mm": m["hold_slip_mm"], "lift_m": m["lift_m"]}  # fmt: skip
+            "hold_force_n": m["hold_force_n"], "hold_slip_mm": m["hold_slip_mm"], "lift_m": m["lift_m"],
+            "sim_unstable": bool(m["health"]["unstable"])}  # fmt: skip  (an unstable trial is a failed one)
 
 
 def baselines() -> list[Contender]:

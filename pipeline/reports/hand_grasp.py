@@ -21,11 +21,14 @@ def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     for k, rate in success_rates(rows, key).items():
         held = [r for r in group(rows, key)[k] if r["success"]]
         summary[k] = rate | {
+            "sim_unstable": sum(bool(r.get("sim_unstable")) for r in group(rows, key)[k]),
             "mean_grasp_force_n": round(float(np.mean([r["hold_force_n"] for r in held])), 3) if held else None,
             "median_slip_mm": round(float(np.median([r["hold_slip_mm"] for r in held])), 3) if held else None,
         }
     table = fraction_table(rows, lambda r: r["object"], lambda r: r["policy"])
-    return {"summary": summary, "per_object": table, "trials": list(rows), "note": NOTE}
+    unstable = {o: sum(bool(r.get("sim_unstable")) for r in rs) for o, rs in group(rows, lambda r: r["object"]).items()}
+    return {"summary": summary, "per_object": table, "sim_unstable_by_object": {o: n for o, n in sorted(unstable.items()) if n},
+            "trials": list(rows), "note": NOTE}  # fmt: skip
 
 
 def plot(report: dict[str, Any], path: str | Path) -> Path:

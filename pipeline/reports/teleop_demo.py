@@ -12,6 +12,7 @@ from pipeline.config import OperatorTimeModel
 from pipeline.data.episodes import EpisodeMeta
 from pipeline.eval.stats import rate_summary
 from pipeline.operators.workload import Attempt, compare
+from pipeline.reports.collection import rejected_summary
 from pipeline.reports.success import bar_chart, figure, fraction_table, save
 from pipeline.rollout.pick_place import VARIANT_LABELS
 from pipeline.rollout.teleop_demo import TeleopDemoRun
@@ -21,11 +22,13 @@ PAPER_RATES = {"shared": 110, "full": 90, "unit": "trajectories/hour/person, mea
 COLOURS = ("tab:green", "tab:orange")
 
 
-def variant_report(metas: list[EpisodeMeta]) -> dict[str, Any]:
-    rows = [{"success": m.success, "object": m.object_name} for m in metas]
+def variant_report(metas: list[EpisodeMeta], rejected: list[dict[str, Any]]) -> dict[str, Any]:
+    """Success counts a rejected session (unstable physics) as a failed one; timings are of the others."""
+    rows = [{"success": m.success, "object": m.object_name} for m in metas] + [{"success": False, "object": r["object_name"]} for r in rejected]
     p = [m.params for m in metas]
     return {
-        "success": rate_summary(sum(m.success for m in metas), len(metas)),
+        "success": rate_summary(sum(m.success for m in metas), len(rows)),
+        "rejected": rejected_summary(rejected),
         "mean_duration_s": round(float(np.mean([x["duration_s"] for x in p])), 3),
         "mean_attempts": round(float(np.mean([x["attempts"] for x in p])), 3),
         "gave_up": int(sum(x["gave_up"] for x in p)),
@@ -42,7 +45,7 @@ def attempts(metas: list[EpisodeMeta]) -> list[Attempt]:
 
 def report(run: TeleopDemoRun, model: OperatorTimeModel, session_hours: float, seed: int) -> dict[str, Any]:
     out: dict[str, Any] = {
-        "variants": {v: variant_report(ms) for v, ms in run.metas.items()},
+        "variants": {v: variant_report(ms, run.rejected.get(v, [])) for v, ms in run.metas.items()},
         "collection": run.collection,
         "mcap_roundtrip": run.mcap_roundtrip,
     }

@@ -34,6 +34,7 @@ class GraspResult:
     peak_tip_force_n: float
     split: str
     family: str
+    unstable: str = ""  # why the physics went unstable ("" when it did not); unstable = not held
 
 
 def _interp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
@@ -127,10 +128,11 @@ def scripted_grasp(
     rel1 = object_in_hand(obs)
     lift = float(obs["object_pose"][2]) - start_z
     grasped = bool(obs["_info"]["success"]["grasped"])
+    unstable = obs["_info"]["physics"]["reason"]
     return GraspResult(
-        name=name, held=bool(grasped and lift >= cfg.held_min_lift_m), lift_m=round(lift, 4),
+        name=name, held=bool(grasped and lift >= cfg.held_min_lift_m and not unstable), lift_m=round(lift, 4),
         slip_mm=round(1000 * float(np.linalg.norm(rel1 - rel0)), 3), peak_tip_force_n=round(peak, 3),
-        split=str(row.split), family=str(row.family),
+        split=str(row.split), family=str(row.family), unstable=unstable,
     )  # fmt: skip
 
 
@@ -161,6 +163,8 @@ def run_grasp_check(sim: SimConfig, catalog_path: Path, cfg: GraspCheckConfig, s
             "median_slip_mm_held": round(float(np.median([r.slip_mm for r in held])), 3) if held else None,
             "median_peak_tip_force_n": round(float(np.median([r.peak_tip_force_n for r in results])), 3),
             "held_by_family": {f: f"{h}/{t}" for f, (h, t) in sorted(by_family.items())},
+            "sim_unstable": sum(bool(r.unstable) for r in results),
+            "sim_unstable_objects": {r.name: r.unstable for r in results if r.unstable},
             "protocol": f"handheld, scripted top-down pre-grasp, close {cfg.close_s}s, lift {cfg.lift_m} m, hold {cfg.hold_s} s",
         },
         "objects": [r.__dict__ for r in results],

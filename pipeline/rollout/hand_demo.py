@@ -104,13 +104,14 @@ def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, policy: 
                 hold_force.append(float(obs["tactile_raw"][..., 0].sum()))
             obs, _, _, _, info = env.step({"base": base, "hand": action})
         s = info["success"]
-        held = bool(s["grasped"] and s["lift_m"] >= HELD_MIN_LIFT_M)
+        health = info["physics"] | {"rejected_commands": info["rejected_commands"]}
+        held = bool(s["grasped"] and s["lift_m"] >= HELD_MIN_LIFT_M) and not health["unstable"]  # unstable = failed
         meta = {
             "episode_index": spec.index, "source": spec.source, "object": spec.object, "seed": spec.seed,
             "task": f"grasp the {spec.object}", "success": held, "lift_m": round(float(s["lift_m"]), 4),
             "hold_force_n": round(float(np.mean(hold_force)), 3) if hold_force else 0.0,
             "hold_slip_mm": round(1000 * float(np.linalg.norm(hold_in_hand[-1] - hold_in_hand[0])), 3) if len(hold_in_hand) > 1 else 0.0,
-            "operator": spec.operator.as_dict(), "controller": spec.controller.as_dict(),
+            "operator": spec.operator.as_dict(), "controller": spec.controller.as_dict(), "health": health,
         }  # fmt: skip
         return HandDemo(stack_frames(rows), meta)
     finally:
@@ -124,7 +125,7 @@ def hand_demo_episode(sim: SimConfig, catalog_path: str | Path, spec: HandDemoSp
     meta = EpisodeMeta(
         index=spec.index, source=spec.source, task=m["task"], object_name=spec.object, seed=spec.seed,
         success=m["success"], signals={k: m[k] for k in ("lift_m", "hold_force_n", "hold_slip_mm")},
-        params={"operator": m["operator"], "controller": m["controller"]},
+        params={"operator": m["operator"], "controller": m["controller"]}, health=m["health"],
     )  # fmt: skip
     return meta, demo.frames
 
@@ -158,9 +159,11 @@ def plan_hand_demos(cfg: HandDemosConfig, catalog: Catalog, seed: int) -> list[H
 
 @dataclass
 class CollectionRun:
-    """What a collection produced: the staged episodes' metadata, the dataset's summary, the counts."""
+    """What a collection produced: the staged episodes' metadata, the rejected episodes (unstable
+    physics, invalid frames: their metadata, `kind` and `reason`), the dataset's summary, the counts."""
 
     metas: list[EpisodeMeta]
+    rejected: list[dict]
     dataset: dict
     collection: dict[str, int]
 
@@ -173,4 +176,4 @@ def collect_hand_demos(params: Params, where: DatasetPaths, card_info: dict, wor
     worker = partial(hand_demo_episode, params.sim, paths.CATALOG)
     counts = collect(store, specs, worker, workers, "hand demos", code_digest(*hand_demo_code()))
     summary = publish_dataset(store, where, schema, int(params.sim.control_hz), card_info)
-    return CollectionRun([store.meta(i) for i in store.done_indices()], summary, counts)
+    return CollectionRun([store.meta(i) for i in store.done_indices()], list(store.rejected().values()), summary, counts)

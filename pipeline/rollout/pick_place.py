@@ -88,7 +88,8 @@ def run_pick_place(
         result = run_session(env, obs, arm, hand, recorder=recorder, max_time_s=max_time_s)
         signals = result.meta.pop("success")
         result.meta |= {
-            "success": bool(signals.get("placed", False)), "signals": signals, "attempts": operator.attempts,
+            "success": bool(signals.get("placed", False)) and not result.meta["health"]["unstable"],  # unstable = failed
+            "signals": signals, "attempts": operator.attempts,
             "gave_up": operator.gave_up, "active_s": round(operator.active_s, 4),
             "dof": commanded_dof(env.hand, full_teleop=spec.variant == "full"), "operator_done": operator.done,
         }  # fmt: skip
@@ -125,7 +126,7 @@ def pick_place_episode(
         params={k: m[k] for k in ("duration_s", "attempts", "gave_up", "active_s", "dof", "stale_samples", "anchors")}
         | {"variant": spec.variant, "repeat": spec.repeat, "log": log.name, "operator": spec.operator.as_dict(),
            "controller": spec.controller.as_dict(), "hand_teleop": spec.hand_teleop.as_dict()},
-        events=m["events"],
+        events=m["events"], health=m["health"],
     )  # fmt: skip
     return meta, result.frames
 

@@ -38,6 +38,7 @@ class TeleopDemoRun:
     """What a collection produced, per variant: the staged episodes' metadata and the checks."""
 
     metas: dict[str, list[EpisodeMeta]] = field(default_factory=dict)
+    rejected: dict[str, list[dict]] = field(default_factory=dict)  # unstable / invalid sessions: failures
     collection: dict[str, dict[str, int]] = field(default_factory=dict)
     mcap_roundtrip: dict[str, dict[str, Any]] = field(default_factory=dict)
     log_bytes: int = 0
@@ -89,5 +90,6 @@ def collect_teleop_demo(params: Params, workers: int) -> TeleopDemoRun:
         for index in store.done_indices():  # the logs travel with the datasets (hard links: no copy)
             os.link(_log(index), logs / f"{variant}_{index:06d}.mcap")
         out.metas[variant] = [store.meta(i) for i in store.done_indices()]
+        out.rejected[variant] = list(store.rejected().values())
     out.log_bytes = int(sum(f.stat().st_size for f in logs.glob("*.mcap")))
     return out

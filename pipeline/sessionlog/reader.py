@@ -8,6 +8,7 @@ log into LeRobot frames.
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import struct
 import sys
@@ -19,16 +20,61 @@ from typing import Any
 import numpy as np
 import zstandard
 from mcap.exceptions import EndOfFile, McapError
+from mcap import records as mcap_records
+from mcap.opcode import Opcode
 from mcap.reader import SeekingReader
-from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import CRCValidationError, StreamReader
+from mcap.records import Channel, Chunk, Message, Metadata, Schema
+from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 
 from pipeline.errors import DatasetError
 from pipeline.sessionlog.format import EVENTS, SESSION_RECORD, SUMMARY_RECORD, VR_INPUT, VR_POSE, VR_STATUS, pose_from_message
 from pipeline.teleop.messages import Buttons, VRSample
 
-# what reading a cut-off record raises (a short read, then garbage lengths, compressed data or strings)
-_TRUNCATED = (EndOfFile, struct.error, zstandard.ZstdError, UnicodeDecodeError)
+# what reading a cut-off (or damaged) record raises: a short read, garbage lengths, compressed data or strings
+_UNREADABLE = (EndOfFile, struct.error, zstandard.ZstdError, UnicodeDecodeError, CRCValidationError, McapError, ValueError)
+MAGIC = b"\x89MCAP0\r\n"
+_RECORDS = {
+    Opcode.HEADER: mcap_records.Header, Opcode.FOOTER: mcap_records.Footer, Opcode.SCHEMA: Schema,
+    Opcode.CHANNEL: Channel, Opcode.CHUNK: Chunk, Opcode.MESSAGE_INDEX: mcap_records.MessageIndex,
+    Opcode.CHUNK_INDEX: mcap_records.ChunkIndex, Opcode.ATTACHMENT: mcap_records.Attachment,
+    Opcode.ATTACHMENT_INDEX: mcap_records.AttachmentIndex, Opcode.STATISTICS: mcap_records.Statistics,
+    Opcode.METADATA: Metadata, Opcode.METADATA_INDEX: mcap_records.MetadataIndex,
+    Opcode.SUMMARY_OFFSET: mcap_records.SummaryOffset, Opcode.DATA_END: mcap_records.DataEnd,
+}  # fmt: skip
+
+
+def diagnose(path: Path) -> tuple[str, int, str]:
+    """Why a log does not read to its end: ("truncated", offset, why) when it was never closed and is
+    cut off inside its last record (a crash: everything before it is good), ("corrupt", offset, why)
+    when a complete record is damaged (a CRC mismatch, a record that does not decode, a length that
+    runs past a closed file's end), or ("ok", size, "") when every record reads. `offset` is the byte
+    where the first bad record starts."""
+    data = Path(path).read_bytes()
+    if not data.startswith(MAGIC):
+        return "corrupt", 0, "no MCAP magic at the start"
+    closed = len(data) >= 2 * len(MAGIC) and data.endswith(MAGIC)
+    pos = len(MAGIC)
+    while pos < len(data):
+        if pos + 9 > len(data):
+            return ("corrupt" if closed else "truncated"), pos, "cut off inside a record header"
+        opcode, length = data[pos], struct.unpack_from("<Q", data, pos + 1)[0]
+        if opcode not in _RECORDS:
+            return "corrupt", pos, f"unknown record opcode 0x{opcode:02x}"
+        end = pos + 9 + length
+        if end > len(data):
+            return ("corrupt" if closed else "truncated"), pos, f"a {length}-byte record runs past the end of the file"
+        try:
+            stream = mcap_records.ReadDataStream(io.BytesIO(data[pos + 9 : end]))
+            cls = _RECORDS[opcode]
+            record = cls.read(stream, length) if cls is Message else cls.read(stream)  # type: ignore[attr-defined]
+            if isinstance(record, Chunk):
+                breakup_chunk(record, validate_crc=True)
+        except Exception as e:  # noqa: BLE001 - any failure to decode a complete record is damage
+            return "corrupt", pos, f"{_RECORDS[opcode].__name__} record does not decode ({type(e).__name__}: {e})"
+        if opcode == Opcode.FOOTER:
+            return "ok", len(data), ""
+        pos = end
+    return "truncated", pos, "the file ends without a footer: the session was not closed"
 
 
 @dataclass
@@ -99,14 +145,16 @@ def load_log(path: Path, keep: Callable[[str], bool] = lambda topic: True) -> Se
                         messages.setdefault(rec.channel_id, []).append((rec.log_time, rec.data))
                 elif isinstance(rec, Metadata):
                     records[rec.name] = dict(rec.metadata)
-        except CRCValidationError as e:  # before _TRUNCATED: a whole chunk whose bytes changed
-            raise DatasetError(f"{path}: corrupt session log ({e})") from None
-        except _TRUNCATED:
+        except _UNREADABLE as e:
+            kind, offset, why = diagnose(path)
             if n_records == 0:
-                raise DatasetError(f"{path}: not an MCAP file (empty or cut off before its header)") from None
-            truncated = True
-        except McapError as e:  # bad magic, a garbage record
-            raise DatasetError(f"{path}: not an MCAP file, or a corrupt one ({e})") from None
+                raise DatasetError(f"{path}: not an MCAP file (empty, cut off before its header, or another kind of file)") from None
+            if kind == "corrupt" or kind == "ok":  # "ok": the records decode on their own but not in sequence
+                raise DatasetError(
+                    f"{path}: corrupt session log: the record at byte {offset} is damaged ({why or type(e).__name__}); "
+                    f"this is damage, not a session that was never closed: restore the file from its copy"
+                ) from None
+            truncated = True  # a crash: keep every whole record before the cut
     streams = {}
     for cid, ch in channels.items():
         rows = messages.get(cid, [])
@@ -150,7 +198,7 @@ def session_metadata(path: Path) -> dict[str, Any]:
                 if summary is not None and summary.metadata_indexes:
                     records = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
                     return log_metadata(SessionLog(path, {}, records, truncated=False))
-        except (*_TRUNCATED, McapError, OSError, ValueError):
+        except (*_UNREADABLE, OSError):
             pass  # no usable footer (a crash, or not an MCAP): read the log linearly below, which says why
     return log_metadata(load_log(path, keep=lambda topic: False))
 

@@ -6,7 +6,9 @@ registry (pipeline/sim/scenes.py). Actions are dicts: `hand` (n_hand,) joint tar
 `arm` (6,) joint targets in rad (arm mode, rate-limited to the UR3e joint speeds; a (k, 6) stream
 of k targets spreads them evenly over the tick, as a 90 Hz teleop loop sends them) or `base` (7,)
 hand pose target [x, y, z, qw, qx, qy, qz] in the world (handheld mode). Missing keys hold the
-previous target.
+previous target, and so does a command with NaN or Inf (it is rejected and counted in
+`info["rejected_commands"]`: pipeline/guard.py). After every tick MuJoCo's warning counters are read
+into `info["physics"]` (pipeline/sim/health.py): an episode that hit one is unstable.
 """
 
 from __future__ import annotations
@@ -20,10 +22,12 @@ import numpy as np
 
 from pipeline.config import SimConfig
 from pipeline.errors import UnknownNameError
+from pipeline.guard import CommandGuard, finite
 from pipeline.seeding import rng as make_rng
 from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.hand import BASE_BODY, hand_spec, joint_range
 from pipeline.sim.hand import names as hand_names
+from pipeline.sim.health import PhysicsHealth
 from pipeline.sim.objects import Catalog
 from pipeline.sim.physics import matrix_from_quat
 from pipeline.sim.scenes import SCENE_OBJECT_COUNT, SCENES, SceneLayout, make_scene
@@ -106,8 +110,10 @@ class DexEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         m, d = self.model, self.data
         if "hand" in action:
-            self._hand_target = np.clip(np.asarray(action["hand"], dtype=float), self.action_space["hand"].low, self.action_space["hand"].high)
-            d.ctrl[self._hand_act] = self._hand_target
+            hand = self.guard("hand", action["hand"], (self.hand.n_actuators,))
+            if hand is not None:
+                self._hand_target = np.clip(hand, self.action_space["hand"].low, self.action_space["hand"].high)
+                d.ctrl[self._hand_act] = self._hand_target
         arm_stream = np.zeros((1, 0))
         if "arm" in action:
             arm_stream = np.atleast_2d(np.asarray(action["arm"], dtype=float))
@@ -116,20 +122,24 @@ class DexEnv(gym.Env):
         if "base" in action:
             if self.options.mode != "handheld":
                 raise KeyError("action key 'base' is for handheld mode; in arm mode send 'arm' joint targets")
-            pose = np.asarray(action["base"], dtype=float)
-            d.mocap_pos[self._mocap] = pose[:3]
-            d.mocap_quat[self._mocap] = pose[3:] / np.linalg.norm(pose[3:])
+            pose = self.guard("base", action["base"], (7,))
+            if pose is not None and np.linalg.norm(pose[3:]) > 1e-9:
+                d.mocap_pos[self._mocap] = pose[:3]
+                d.mocap_quat[self._mocap] = pose[3:] / np.linalg.norm(pose[3:])
         # a (k, 6) arm stream (e.g. a 90 Hz teleop command stream inside this 30 Hz tick) is applied
         # in k even groups of physics substeps, each target rate-limited to the UR3e joint speeds
         groups = np.array_split(np.arange(self.sim.substeps), len(arm_stream))
         for want, group in zip(arm_stream, groups):
-            if want.size:
+            if want.size and not finite(want):
+                self.guard.rejected["arm"] += 1  # hold the last good target for this part of the tick
+            elif want.size:
                 rate = self._arm_rate * len(group) / self.sim.substeps
                 self._arm_target = self._arm_target + np.clip(want - self._arm_target, -rate, rate)
                 d.ctrl[self._arm_act] = self._arm_target
             for _ in group:
                 mujoco.mj_step(m, d)
         self.time += self.dt
+        self.health.update(m, d, self.time)
         obs = self._observe()
         info = self._info()
         truncated = self.time >= self.options.max_time_s - 1e-9
@@ -171,8 +181,10 @@ class DexEnv(gym.Env):
         self._tactile = TactileSensor(m, self.hand) if self.sim.tactile else None
         self._base = m.body(BASE_BODY).id
         self._objects = [m.body(object_body_name(i)).id for i in range(len(world.objects))]
+        self.guard, self.health = CommandGuard(), PhysicsHealth()
         for _ in range(int(round(SETTLE_S / m.opt.timestep))):
             mujoco.mj_step(m, d)
+        self.health.update(m, d, 0.0)
         hand_bodies = {b for b in range(m.nbody) if m.body(b).name.startswith("hand/")}
         thumb = {b for b in hand_bodies if "thumb" in m.body(b).name}
         self.success = SuccessTracker(
@@ -212,7 +224,10 @@ class DexEnv(gym.Env):
 
     def _info(self) -> dict[str, Any]:
         s = self.success.update(self.data)
-        return {"time_s": self.time, "success": s.as_dict(), "objects": [o.name for o in self.layout.objects]}
+        return {
+            "time_s": self.time, "success": s.as_dict(), "objects": [o.name for o in self.layout.objects],
+            "physics": self.health.as_dict(), "rejected_commands": self.guard.counts(),
+        }  # fmt: skip
 
     def _obs_space(self, n: int) -> gym.spaces.Dict:
         f32 = np.float32

@@ -9,12 +9,17 @@ import numpy as np
 
 # Elliptic cones + impratio 10 + friction >= 0.5 are what make MuJoCo grasps hold
 # (../shared/reference/mujoco-sim-facts.md, "Grasp physics that held").
+# ls_iterations: MuJoCo's default 50. Capped at 20, the Newton solver's line search ran out in tight
+# contact configurations (a 20 g dice squeezed between thumb and ring finger, the thumb's capsule on a
+# mug's cylinder, a finger slamming into a bottle) and stopped before it found a good step: the
+# accelerations diverged within a few steps ("bad qacc", MuJoCo reset the state). With 50, 758
+# episodes of every kind the DAG runs went without one warning (docs/reliability.md).
 SOLVER_OPTIONS = dict(
     integrator=mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
     cone=mujoco.mjtCone.mjCONE_ELLIPTIC,
     impratio=10.0,
     iterations=50,
-    ls_iterations=20,
+    ls_iterations=50,
 )
 
 CONTACT_SOLREF = [0.004, 1.0]

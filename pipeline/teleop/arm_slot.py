@@ -26,6 +26,7 @@ import numpy as np
 from pipeline.control.ik import ArmIK
 from pipeline.control.slots import ArmPolicy
 from pipeline.data.schema import Source
+from pipeline.guard import finite
 from pipeline.teleop.mapping import MappingLimits, RelativeMotionMapping
 from pipeline.teleop.messages import OperatorInput, OperatorView, VRSample
 
@@ -49,6 +50,7 @@ class ArmTick:
 class ArmSlot(Protocol):
     done: bool  # the session is over (the operator finished, a replayed log ended)
     anchors: int  # how many times the operator's mapping (re-)anchored
+    rejected: int  # inputs the finite-value guard replaced (operator samples, policy actions)
 
     def tick(self, obs: Mapping[str, np.ndarray], view: OperatorView, recorder: Any = None) -> ArmTick: ...
 
@@ -70,6 +72,7 @@ class OperatorArm:
         self.q = np.asarray(q0, dtype=float).copy()
         self.sub = max(1, int(round(self.rate_hz / control_hz)))  # input samples per tick
         self.realtime = realtime
+        self.rejected = 0  # samples with NaN / Inf that were dropped (the arm held, as for a stale stream)
         self._wall0: float | None = None
 
     @property
@@ -90,6 +93,9 @@ class OperatorArm:
             if self.realtime:
                 time.sleep(max(0.0, self._wall0 + ts - time.perf_counter()))
             sample = self.operator.read(dataclasses.replace(view, t=ts))
+            if sample is not None and not (finite(sample.pose, (7,)) and (sample.hand is None or finite(sample.hand))):
+                self.rejected += 1  # the finite-value contract: a bad sample never reaches the mapping or the IK
+                sample = None
             if recorder is not None:
                 recorder.vr_sample(ts, sample)
             out.append((ts, sample))
@@ -140,6 +146,10 @@ class PolicyArm:
         self.done = False
         policy.reset()
 
+    @property
+    def rejected(self) -> int:
+        return int(getattr(self.policy, "rejected", 0))
+
     def tick(self, obs: Mapping[str, np.ndarray], view: OperatorView, recorder: Any = None) -> ArmTick:
         commands = np.atleast_2d(np.asarray(self.policy.act(obs), dtype=float))
         if recorder is not None:
@@ -166,6 +176,10 @@ class TakeoverArm:
     @property
     def anchors(self) -> int:
         return self.operator.anchors
+
+    @property
+    def rejected(self) -> int:
+        return self.policy.rejected + self.operator.rejected
 
     def tick(self, obs: Mapping[str, np.ndarray], view: OperatorView, recorder: Any = None) -> ArmTick:
         samples = self.operator.read(view, recorder)

@@ -92,6 +92,7 @@ class HandSlot(Protocol):
     """One hand command per 30 Hz tick, given the observation and what the arm slot did this tick."""
 
     source: Source
+    rejected: int  # actions the finite-value guard replaced
 
     def act(self, obs: Mapping[str, np.ndarray], arm: ArmTick) -> np.ndarray: ...
 
@@ -107,6 +108,10 @@ class HandCopilot:
         self.name = policy.name
         self.open_pose = hand.open_targets()
         self.reset()
+
+    @property
+    def rejected(self) -> int:
+        return int(getattr(self.policy, "rejected", 0))
 
     def reset(self) -> None:
         self.state = "open"
@@ -135,6 +140,7 @@ class OperatorHand:
     holding the last command while none arrives (and the initial targets before the first)."""
 
     source = Source.TELEOP
+    rejected = 0  # the operator's samples are guarded in the arm slot, with the pose they came with
 
     def __init__(self) -> None:
         self.command: np.ndarray | None = None

@@ -31,6 +31,9 @@ MAX_HAND_RAD = 2.0 * math.pi  # a joint target beyond one turn is a degrees/radi
 MAX_SEQ = 2**63 - 1  # fits the int64 counters a sender in another language would use
 DEFAULT_STALE_S = 0.100  # ~9 samples missed at 90 Hz: the operator's stream is gone, hold the arm
 DEFAULT_RESYNC_S = 1.0  # after this long silent, a lower seq is a restarted sender, not a late datagram
+# A seq further ahead than this (60 s of samples at 90 Hz) while the stream is live is a stray
+# datagram, not a gap: accepting it would reject the real stream as out of order until a resync.
+MAX_SEQ_JUMP = 5400
 REASONS = ("malformed", "out_of_range")
 COUNTERS = ("received", "accepted", "malformed", "out_of_order", "out_of_range", "stale_events")
 
@@ -51,6 +54,9 @@ class MessageError(DexcopilotError, ValueError):
             raise ValueError(f"reason must be one of {REASONS}, got {reason!r}")
         self.reason, self.detail = reason, detail
         super().__init__(f"{reason} datagram: {detail}")
+
+    def __reduce__(self) -> tuple:
+        return (type(self), (self.reason, self.detail))
 
 
 def encode(sample: VRSample) -> bytes:
@@ -291,12 +297,15 @@ class UDPPoseEndpoint:
                 self._counts[reason or "malformed"] += 1
                 return False
             gap = now - self._latest_at
+            restarted = self.resync_after_s is not None and gap > self.resync_after_s
             if self._latest is not None and sample.seq <= self._latest.seq:
-                restarted = self.resync_after_s is not None and gap > self.resync_after_s
                 if not restarted:
                     self._counts["out_of_order"] += 1
                     return False
                 self._returned_seq = None  # a new stream: its first sample is "newer" for wait_next
+            elif self._latest is not None and sample.seq - self._latest.seq > MAX_SEQ_JUMP and not restarted:
+                self._counts["out_of_order"] += 1  # a stray seq far ahead of the live stream
+                return False
             if self._fresh and gap > self.stale_s:  # went stale and nobody polled in between
                 self._counts["stale_events"] += 1
             self._latest, self._latest_at, self._fresh = sample, now, True

@@ -40,6 +40,11 @@ def operator_view(env: DexEnv, obs: dict, t: float, prev_hand_q: np.ndarray) -> 
     )  # fmt: skip
 
 
+def rejected(arm: ArmSlot, hand: HandSlot) -> dict[str, int]:
+    """Commands the slots' own guards replaced (operator samples with NaN, policy actions with NaN)."""
+    return {name: int(slot.rejected) for name, slot in (("arm", arm), ("hand", hand)) if slot.rejected}
+
+
 def run_session(
     env: DexEnv, obs: dict, arm: ArmSlot, hand: HandSlot, recorder: Any = None, max_time_s: float = 30.0,
 ) -> SessionResult:  # fmt: skip
@@ -67,8 +72,9 @@ def run_session(
         obs, _, _, _, info = env.step({"arm": a.commands, "hand": hand_cmd})
         tick += 1
         t = tick / env.sim.control_hz
+    health = info.get("physics", {"unstable": False}) | {"rejected_commands": info.get("rejected_commands", {}) | rejected(arm, hand)}
     meta = {
         "duration_s": round(t, 4), "frames": len(rows), "stale_samples": stale, "anchors": arm.anchors,
-        "events": events, "success": info.get("success", {}),
+        "events": events, "success": info.get("success", {}), "health": health,
     }  # fmt: skip
     return SessionResult(stack_frames(rows), meta)

@@ -27,13 +27,17 @@ def test_a_good_dataset_passes_with_its_summary(written, schema):
     assert (s["schema"], s["schema_version"]) == ("hand_demos", 1)
 
 
-def test_nan_is_named_by_episode_feature_and_frame(tmp_path, schema):
+def test_nan_is_named_by_episode_feature_and_frame(tmp_path, schema, monkeypatch):
+    import pipeline.data.schema as schema_module
+
     store = EpisodeStore(tmp_path / "store", schema)
+    bad = synthetic_frames(schema, 20, Source.CONTROLLER, seed=2)
+    bad["observation.tactile.force"][7, 1, 2] = np.nan
+    with pytest.raises(schema_module.FrameValueError, match="episode 2: feature 'observation.tactile.force' has NaN/Inf at frames \\[7\\]"):
+        store.put(episode_meta(2, "controller"), bad)  # the stager refuses it
+    monkeypatch.setattr(schema_module, "_check_values", lambda *a: None)  # as code without that check would have
     for i in range(3):
-        frames = synthetic_frames(schema, 20, Source.CONTROLLER, seed=i)
-        if i == 2:
-            frames["observation.tactile.force"][7, 1, 2] = np.nan
-        store.put(episode_meta(i, "controller"), frames)
+        store.put(episode_meta(i, "controller"), bad if i == 2 else synthetic_frames(schema, 20, Source.CONTROLLER, seed=i))
     out = write_lerobot_dataset(store, tmp_path / "out", REPO_ID, schema, progress=False)
     with pytest.raises(
         DatasetError, match="episode 2: feature 'observation.tactile.force' has NaN/Inf at frames \\[7\\]"
