@@ -9,6 +9,7 @@ stages:
       - pipeline/artifacts.py
       - pipeline/config.py
       - pipeline/errors.py
+      - pipeline/parallel
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/seeding.py
@@ -21,8 +22,10 @@ stages:
       - objects
     outs:
       - data/objects/catalog.parquet
+      - reports/objects/report.json:
+          cache: false
     metrics:
-      - reports/objects/summary.json:
+      - reports/objects/metrics.json:
           cache: false
 
   grasp_check:
@@ -31,11 +34,15 @@ stages:
       - data/objects/catalog.parquet
       - pipeline/__init__.py
       - pipeline/artifacts.py
+      - pipeline/codegraph.py
       - pipeline/config.py
       - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/schema.py
       - pipeline/errors.py
       - pipeline/guard.py
-      - pipeline/parallel.py
+      - pipeline/parallel
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/rollout
@@ -48,8 +55,11 @@ stages:
       - seed
       - sim
       - grasp_check
+    outs:
+      - reports/grasp_check/report.json:
+          cache: false
     metrics:
-      - reports/sim/grasp_check.json:
+      - reports/grasp_check/metrics.json:
           cache: false
 
   hand_demos:
@@ -72,7 +82,7 @@ stages:
       - pipeline/guard.py
       - pipeline/eval
       - pipeline/operators
-      - pipeline/parallel.py
+      - pipeline/parallel
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/policies/__init__.py
@@ -95,6 +105,8 @@ stages:
       - hand_demos
     outs:
       - data/hand_demos
+      - reports/hand_demos/report.json:
+          cache: false
     metrics:
       - reports/hand_demos/metrics.json:
           cache: false
@@ -112,6 +124,7 @@ stages:
       - pipeline/data/read.py
       - pipeline/data/schema.py
       - pipeline/errors.py
+      - pipeline/parallel
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/policies/__init__.py
@@ -129,6 +142,8 @@ stages:
       - tactile_ae
     outs:
       - models/tactile_ae
+      - reports/tactile_ae/report.json:
+          cache: false
     metrics:
       - reports/tactile_ae/metrics.json:
           cache: false
@@ -149,6 +164,7 @@ stages:
       - pipeline/data/read.py
       - pipeline/data/schema.py
       - pipeline/errors.py
+      - pipeline/parallel
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/policies/__init__.py
@@ -166,8 +182,10 @@ stages:
       - lstm_hand
     outs:
       - models/lstm_hand
+      - reports/lstm_hand/report.json:
+          cache: false
     metrics:
-      - reports/lstm_hand/train_metrics.json:
+      - reports/lstm_hand/metrics.json:
           cache: false
     plots:
       - reports/lstm_hand/curve.csv:
@@ -194,7 +212,7 @@ stages:
       - pipeline/guard.py
       - pipeline/eval
       - pipeline/operators
-      - pipeline/parallel.py
+      - pipeline/parallel
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/policies/__init__.py
@@ -216,27 +234,35 @@ stages:
       - sim
       - hand_demos
       - lstm_hand_eval
+    outs:
+      - reports/lstm_hand_eval/report.json:
+          cache: false
     metrics:
-      - reports/lstm_hand/metrics.json:
+      - reports/lstm_hand_eval/metrics.json:
           cache: false
     plots:
-      - reports/lstm_hand/success.png:
+      - reports/lstm_hand_eval/success.png:
           cache: false
 
   bench_sim:
     cmd: python -m benchmarks.sim
     deps:
       - data/objects/catalog.parquet
-      - reports/sim/grasp_check.json
+      - reports/grasp_check/report.json
       - benchmarks/__init__.py
+      - benchmarks/probe.py
       - benchmarks/sim.py
       - pipeline/__init__.py
       - pipeline/artifacts.py
+      - pipeline/codegraph.py
       - pipeline/config.py
       - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/schema.py
       - pipeline/errors.py
       - pipeline/guard.py
-      - pipeline/parallel.py
+      - pipeline/parallel
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/rollout
@@ -245,8 +271,11 @@ stages:
     params:
       - sim
       - bench
-    metrics:
+    outs:
       - reports/bench/sim.json:
+          cache: false
+    metrics:
+      - reports/bench/sim.metrics.json:
           cache: false
 
   teleop_demo:
@@ -270,7 +299,7 @@ stages:
       - pipeline/guard.py
       - pipeline/eval
       - pipeline/operators
-      - pipeline/parallel.py
+      - pipeline/parallel
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/policies/__init__.py
@@ -297,6 +326,8 @@ stages:
       - operator_model
     outs:
       - data/teleop_demo
+      - reports/teleop_demo/report.json:
+          cache: false
     metrics:
       - reports/teleop_demo/metrics.json:
           cache: false
@@ -308,19 +339,21 @@ stages:
     cmd: python -m benchmarks.teleop
     deps:
       - benchmarks/__init__.py
-      - benchmarks/sim.py
+      - benchmarks/probe.py
       - benchmarks/teleop.py
       - pipeline/__init__.py
       - pipeline/artifacts.py
+      - pipeline/codegraph.py
       - pipeline/config.py
       - pipeline/control
       - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
       - pipeline/data/recording.py
       - pipeline/data/schema.py
       - pipeline/errors.py
       - pipeline/guard.py
       - pipeline/operators
-      - pipeline/parallel.py
+      - pipeline/parallel
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/policies/__init__.py
@@ -335,8 +368,11 @@ stages:
       - pipeline/teleop
     params:
       - teleop
-    metrics:
+    outs:
       - reports/bench/teleop.json:
+          cache: false
+    metrics:
+      - reports/bench/teleop.metrics.json:
           cache: false
 
   bench_policy:
@@ -355,8 +391,130 @@ stages:
       - pipeline/policies/train.py
       - pipeline/policies/training.py
       - pipeline/seeding.py
-    metrics:
+    outs:
       - reports/bench/policy.json:
+          cache: false
+    metrics:
+      - reports/bench/policy.metrics.json:
+          cache: false
+
+  bench_parallel:
+    cmd: python -m benchmarks.parallel
+    deps:
+      - data/objects/catalog.parquet
+      - benchmarks/__init__.py
+      - benchmarks/parallel.py
+      - benchmarks/probe.py
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/publish.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/guard.py
+      - pipeline/operators
+      - pipeline/parallel
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/rollout
+      - pipeline/seeding.py
+      - pipeline/sim
+      - pipeline/teleop
+    params:
+      - seed
+      - sim
+      - hand_demos
+      - bench
+    outs:
+      - reports/bench/parallel.json:
+          cache: false
+    metrics:
+      - reports/bench/parallel.metrics.json:
+          cache: false
+
+  bench_dag:
+    cmd: python -m benchmarks.dag
+    deps:
+      - reports/objects/report.json
+      - reports/grasp_check/report.json
+      - reports/hand_demos/report.json
+      - reports/tactile_ae/report.json
+      - reports/lstm_hand/report.json
+      - reports/lstm_hand_eval/report.json
+      - reports/teleop_demo/report.json
+      - reports/bench/sim.json
+      - reports/bench/teleop.json
+      - reports/bench/policy.json
+      - reports/bench/parallel.json
+      - benchmarks/__init__.py
+      - benchmarks/dag.py
+      - benchmarks/probe.py
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/errors.py
+      - pipeline/eval/__init__.py
+      - pipeline/eval/stats.py
+      - pipeline/paths.py
+      - pipeline/reports/__init__.py
+      - pipeline/reports/paper.py
+      - pipeline/reports/success.py
+      - pipeline/reports/summary.py
+    outs:
+      - reports/bench/dag.json:
+          cache: false
+    metrics:
+      - reports/bench/dag.metrics.json:
+          cache: false
+
+  report:
+    cmd: python -m stages.report
+    deps:
+      - reports/grasp_check/report.json
+      - reports/lstm_hand_eval/report.json
+      - reports/teleop_demo/report.json
+      - reports/bench/dag.json
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/config.py
+      - pipeline/errors.py
+      - pipeline/eval/__init__.py
+      - pipeline/eval/stats.py
+      - pipeline/parallel/__init__.py
+      - pipeline/parallel/dask.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/reports/__init__.py
+      - pipeline/reports/paper.py
+      - pipeline/reports/success.py
+      - pipeline/reports/summary.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/report.py
+    outs:
+      - reports/summary.json:
+          cache: false
+      - reports/summary.md:
+          cache: false
+    metrics:
+      - reports/summary.metrics.json:
+          cache: false
+    plots:
+      - reports/summary.png:
+          cache: false
+      - reports/summary_rows.csv:
           cache: false
 
 # How the curves are drawn by `dvc plots show` / `dvc plots diff`.
@@ -367,3 +525,8 @@ plots:
   - reports/lstm_hand/curve.csv:
       x: step
       y: [train_loss, val_loss]
+  - reports/summary_rows.csv:
+      template: bar_horizontal
+      x: ours
+      y: row
+      title: "ours per summary row (percent; collection rates: trajectories/hour, modelled)"

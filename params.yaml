@@ -131,6 +131,12 @@ operator_model:           # operator time and workload model (docs/operator_mode
   max_attempts: 3
   fatigue_per_hour_per_dof: 0.005
 
+parallel:                 # where collection and evaluation episodes run (docs/scale_out.md)
+  backend: local          # local (worker processes here) | dask
+  address: ""             # dask: "" = a LocalCluster on this machine, or tcp://host:8786 (an existing cluster)
+
 bench:
   ticks: 150           # per timing block (5 s of holding at 30 Hz)
   repeats: 5            # blocks, each after a fresh grasp; the JSON reports medians
+  parallel_episodes: 64 # hand-demo episodes per backend and worker count (bench_parallel)
+  parallel_tasks: 200   # no-op tasks for the per-task overhead

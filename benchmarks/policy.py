@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
-import json
 import os
 import platform
 import statistics
@@ -26,6 +25,7 @@ import torch  # noqa: E402
 from lerobot.configs import FeatureType, PolicyFeature  # noqa: E402
 from lerobot.policies.factory import make_pre_post_processors  # noqa: E402
 
+from pipeline.artifacts import wall_time_s, write_report  # noqa: E402
 from pipeline.errors import exit_on_error  # noqa: E402
 from pipeline.paths import BENCH_POLICY  # noqa: E402
 from pipeline.policies.dexvla import DexVLAConfig, DexVLAPolicy, synthetic  # noqa: E402
@@ -183,9 +183,12 @@ def bench_end_to_end(
     }
 
 
+HEADLINE = tuple(f"policies.{name}.{key}" for name in POLICIES for key in ("chunk_inference_ms.median", "train_step.samples_per_s"))
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path(BENCH_POLICY))
+    parser.add_argument("--out", type=Path, default=Path(BENCH_POLICY.report), help="the full report; its headline figures go beside it as <name>.metrics.json")
     parser.add_argument("--inference-iters", type=int, default=200)
     parser.add_argument("--train-iters", type=int, default=10)
     parser.add_argument("--batch-size", type=int, default=32)
@@ -254,8 +257,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "seconds": round(time.time() - started, 1),
         },
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(report, indent=2) + "\n")
+    report["wall_time_s"] = wall_time_s()
+    write_report(report, args.out, args.out.with_suffix(".metrics.json"), HEADLINE)
     for name, entry in results.items():
         inf = entry["chunk_inference_ms"]
         print(

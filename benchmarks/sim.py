@@ -20,16 +20,18 @@ from importlib.metadata import version
 from pathlib import Path
 
 import pipeline  # noqa: F401, I001  (sets MUJOCO_GL before mujoco is first imported)
-from pipeline.artifacts import write_json
+from benchmarks.probe import machine_probe_us
+from pipeline.artifacts import wall_time_s, write_report
 from pipeline.config import GraspCheckConfig, replace
 from pipeline.errors import exit_on_error
 from pipeline.params import load_params
-from pipeline.paths import BENCH_SIM, CATALOG, GRASP_CHECK_REPORT
+from pipeline.paths import BENCH_SIM, CATALOG, GRASP_CHECK
 from pipeline.rollout.grasp_check import scripted_grasp
 from pipeline.sim.env import DexEnv, EnvOptions
 from pipeline.sim.objects import load_catalog
 
-GRASP_REPORT = Path(GRASP_CHECK_REPORT)  # the bench holds objects this check held
+GRASP_REPORT = Path(GRASP_CHECK.report)  # the bench holds objects this check held
+HEADLINE = tuple(f"results.{m}_holding.ticks_per_s_{k}" for m in ("arm", "handheld") for k in ("tactile_on", "tactile_on_3cams"))
 
 
 def _holding_env(sim, catalog, name: str, mode: str) -> tuple[DexEnv, dict]:
@@ -50,21 +52,6 @@ def _ticks_per_s(env: DexEnv, action: dict, ticks: int) -> float:
     for _ in range(ticks):
         env.step(action)
     return ticks / (time.perf_counter() - t0)
-
-
-def machine_probe_us() -> float:
-    """Median time of a tiny numpy matmul on this core (us): the host's speed varies, so every
-    report carries this probe (2.1 us on an unloaded machine of this kind, 3.5 us on a slow spell)."""
-    import numpy as np
-
-    a = np.zeros((3, 3))
-    runs = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(20000):
-            a @ a
-        runs.append((time.perf_counter() - t0) / 20000 * 1e6)
-    return round(statistics.median(runs), 3)
 
 
 def main() -> None:
@@ -117,7 +104,8 @@ def main() -> None:
             "machine_probe_us_after": machine_probe_us(),
         },
     }
-    write_json(BENCH_SIM, report)
+    report["wall_time_s"] = wall_time_s()
+    write_report(report, BENCH_SIM.report, BENCH_SIM.metrics, HEADLINE)
     print(json.dumps(results, indent=2))
 
 

@@ -21,8 +21,8 @@ from datetime import datetime, timezone
 import numpy as np
 
 import pipeline  # noqa: F401  (sets MUJOCO_GL before mujoco is first imported)
-from benchmarks.sim import machine_probe_us
-from pipeline.artifacts import write_json
+from benchmarks.probe import machine_probe_us
+from pipeline.artifacts import wall_time_s, write_report
 from pipeline.control.grasp_planner import palm_down_rotation
 from pipeline.control.ik import ArmIK
 from pipeline.control.trajectory import minimum_jerk
@@ -110,7 +110,8 @@ def main() -> None:
             "probe_us_after": machine_probe_us(), "when": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         },
     }  # fmt: skip
-    write_json(BENCH_TELEOP, report)
+    report["wall_time_s"] = wall_time_s()
+    write_report(report, BENCH_TELEOP.report, BENCH_TELEOP.metrics, ("ik_solve.median_ms", "pose_to_command.p99_ms"))
     print(json.dumps(report, indent=2))
 
 

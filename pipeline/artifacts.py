@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -59,3 +60,38 @@ def read_curve(path: str | Path, up_to_step: int) -> list[dict[str, float | int 
         if int(r["step"]) <= up_to_step:
             out.append({k: (int(v) if k in ("step", "epoch") else num(v)) for k, v in r.items()})
     return out
+
+
+def headline(report: Mapping[str, Any], keys: Sequence[str]) -> dict[str, Any]:
+    """The figures at dotted `keys` of `report`, nested as there ("a.b.c"): the few a stage declares as
+    DVC metrics, so `dvc exp show` and `dvc metrics diff` stay readable. A missing key is an error."""
+    out: dict[str, Any] = {}
+    for key in keys:
+        value: Any = report
+        for part in key.split("."):
+            if not isinstance(value, Mapping) or part not in value:
+                raise KeyError(f"headline metric {key!r} is not in the report (no {part!r})")
+            value = value[part]
+        node = out
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    return out
+
+
+def write_report(report: Mapping[str, Any], report_path: str | Path, metrics_path: str | Path, keys: Sequence[str]) -> dict[str, Any]:
+    """The full report (tables, trials, notes) at `report_path` and its headline `keys` at `metrics_path`."""
+    write_json(report_path, report)
+    metrics = headline(report, keys)
+    write_json(metrics_path, metrics)
+    return metrics
+
+
+def wall_time_s() -> float:
+    """Seconds since this process started (imports included): what a stage or benchmark costs in a `dvc repro`
+    (every report carries it; benchmarks/dag.py adds them up). Linux: read from /proc."""
+    ticks = os.sysconf("SC_CLK_TCK")
+    started = int(Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()[19]) / ticks
+    uptime = float(Path("/proc/uptime").read_text().split()[0])
+    return round(uptime - started, 1)

@@ -385,11 +385,35 @@ class OperatorTimeModel:
 
 
 @dataclass(frozen=True)
+class ParallelConfig:
+    """Where the parallel stages run their episodes (pipeline/parallel, docs/scale_out.md).
+
+    backend `local`: worker processes on this machine (starts in well under a second). `dask`: a
+    Dask cluster: a `distributed.LocalCluster` on this machine when `address` is "", else the
+    scheduler at `address` (`tcp://host:8786`) whose workers run `dask worker`. Each stage's own
+    `workers` key sets how many local workers; a remote cluster has the workers it has.
+    """
+
+    backend: Literal["local", "dask"] = "local"
+    address: str = ""
+
+    def __post_init__(self) -> None:
+        _check(self.address == "" or self.address.startswith(("tcp://", "tls://", "inproc://")), "parallel.address",
+               'must be "" (a LocalCluster here) or a scheduler address like tcp://host:8786', self.address)  # fmt: skip
+
+
+@dataclass(frozen=True)
 class BenchConfig:
-    """The simulation speed benchmark."""
+    """The benchmarks: simulation speed (ticks per block, blocks) and scale-out (episodes, no-op tasks)."""
 
     ticks: int = 600
     repeats: int = 5
+    parallel_episodes: int = 64  # hand-demo episodes timed per backend and worker count
+    parallel_tasks: int = 200  # no-op tasks for the per-task overhead
+
+    def __post_init__(self) -> None:
+        _check(min(self.ticks, self.repeats, self.parallel_episodes, self.parallel_tasks) >= 1, "bench", "every count must be >= 1",
+               (self.ticks, self.repeats, self.parallel_episodes, self.parallel_tasks))  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -407,6 +431,7 @@ class Params:
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     teleop_demo: TeleopDemoConfig = field(default_factory=TeleopDemoConfig)
     operator_model: OperatorTimeModel = field(default_factory=OperatorTimeModel)
+    parallel: ParallelConfig = field(default_factory=ParallelConfig)
     bench: BenchConfig = field(default_factory=BenchConfig)
 
 

@@ -1,7 +1,9 @@
 """Where every stage's artifacts live, relative to the repository root: one home for each path.
 
 Stages read their inputs and write their outputs through these names, so no stage imports another,
-and `dvc.yaml` lists the same paths (tests/test_dvc_deps.py checks both agree).
+and `dvc.yaml` lists the same paths (tests/test_dvc_deps.py checks both agree). Each stage writes a
+full `report.json` (tables, per-object counts, trials, notes: a DVC output kept in git) and a small
+`metrics.json` of its headline figures (the DVC metrics that `dvc exp show` lists).
 """
 
 from __future__ import annotations
@@ -18,34 +20,52 @@ class DatasetPaths:
     staging: str
 
 
+@dataclass(frozen=True)
+class ReportPaths:
+    """A stage's full report and its headline metrics."""
+
+    report: str
+    metrics: str
+
+
+def stage_reports(stage: str) -> ReportPaths:
+    return ReportPaths(f"reports/{stage}/report.json", f"reports/{stage}/metrics.json")
+
+
+def bench_reports(name: str) -> ReportPaths:
+    return ReportPaths(f"reports/bench/{name}.json", f"reports/bench/{name}.metrics.json")
+
+
 # objects
 CATALOG = "data/objects/catalog.parquet"
-OBJECTS_SUMMARY = "reports/objects/summary.json"
+OBJECTS = stage_reports("objects")
 
 # grasp_check
-GRASP_CHECK_REPORT = "reports/sim/grasp_check.json"
+GRASP_CHECK = stage_reports("grasp_check")
+GRASP_CHECK_STAGING = "data/staging/grasp_check"  # finished trials, so an interrupted check resumes
 
 # hand_demos
 HAND_DEMOS = DatasetPaths("data/hand_demos", "dexcopilot/hand_demos", "data/staging/hand_demos")
-HAND_DEMOS_METRICS = "reports/hand_demos/metrics.json"
+HAND_DEMOS_REPORTS = stage_reports("hand_demos")
 
 # tactile_ae
 TACTILE_AE_MODEL = "models/tactile_ae/encoder.pt"
-TACTILE_AE_METRICS = "reports/tactile_ae/metrics.json"
+TACTILE_AE = stage_reports("tactile_ae")
 TACTILE_AE_CURVE = "reports/tactile_ae/curve.csv"
 
 # lstm_hand, lstm_hand_eval
 LSTM_HAND_MODEL = "models/lstm_hand/policy.pt"
-LSTM_HAND_TRAIN_METRICS = "reports/lstm_hand/train_metrics.json"
+LSTM_HAND = stage_reports("lstm_hand")
 LSTM_HAND_CURVE = "reports/lstm_hand/curve.csv"
-LSTM_HAND_EVAL_METRICS = "reports/lstm_hand/metrics.json"
-LSTM_HAND_EVAL_PLOT = "reports/lstm_hand/success.png"
+LSTM_HAND_EVAL = stage_reports("lstm_hand_eval")
+LSTM_HAND_EVAL_PLOT = "reports/lstm_hand_eval/success.png"
+LSTM_HAND_EVAL_STAGING = "data/staging/lstm_hand_eval"
 
 # teleop_demo: one dataset per variant, the session logs beside them
 TELEOP_DEMO_ROOT = "data/teleop_demo"
 TELEOP_DEMO_LOGS = "data/teleop_demo/logs"
 TELEOP_DEMO_STAGING = "data/staging/teleop_demo"
-TELEOP_DEMO_METRICS = "reports/teleop_demo/metrics.json"
+TELEOP_DEMO = stage_reports("teleop_demo")
 TELEOP_DEMO_PLOT = "reports/teleop_demo/success.png"
 TELEOP_DEMO_DATASET_NAMES = {"shared": "shared_autonomy", "full": "full_teleop"}
 
@@ -56,7 +76,15 @@ def teleop_demo_dataset(variant: str) -> DatasetPaths:
     return DatasetPaths(f"{TELEOP_DEMO_ROOT}/{name}", f"dexcopilot/teleop_demo_{name}", f"{TELEOP_DEMO_STAGING}/{variant}")
 
 
+# report: every result beside the paper's
+SUMMARY = ReportPaths("reports/summary.json", "reports/summary.metrics.json")
+SUMMARY_MD = "reports/summary.md"
+SUMMARY_PLOT = "reports/summary.png"
+SUMMARY_ROWS = "reports/summary_rows.csv"  # the measured rows, for `dvc plots diff`
+
 # benchmarks
-BENCH_SIM = "reports/bench/sim.json"
-BENCH_TELEOP = "reports/bench/teleop.json"
-BENCH_POLICY = "reports/bench/policy.json"
+BENCH_SIM = bench_reports("sim")
+BENCH_TELEOP = bench_reports("teleop")
+BENCH_POLICY = bench_reports("policy")
+BENCH_PARALLEL = bench_reports("parallel")
+BENCH_DAG = bench_reports("dag")

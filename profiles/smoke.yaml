@@ -22,3 +22,5 @@ teleop_demo:
 bench:
   ticks: 60
   repeats: 2
+  parallel_episodes: 4
+  parallel_tasks: 20

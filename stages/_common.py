@@ -1,4 +1,4 @@
-"""Shared plumbing of the stage entry points: the params file and logging."""
+"""Shared plumbing of the stage entry points: the params file, logging, the parallel backend."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import argparse
 import logging
 import sys
 
+from pipeline import parallel
 from pipeline.config import Params
 from pipeline.errors import DexcopilotError
 from pipeline.params import load_params
@@ -17,6 +18,8 @@ def parse(description: str) -> tuple[argparse.Namespace, Params]:
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     try:
-        return args, load_params(args.params)
+        params = load_params(args.params)
     except DexcopilotError as e:
         sys.exit(f"error: {e}")
+    parallel.configure(params.parallel)
+    return args, params

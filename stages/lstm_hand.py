@@ -12,15 +12,17 @@ import json
 
 import numpy as np
 
-from pipeline.artifacts import write_curve, write_json
+from pipeline.artifacts import wall_time_s, write_curve, write_report
 from pipeline.data.read import episode_rows, open_dataset
 from pipeline.errors import exit_on_error
-from pipeline.paths import HAND_DEMOS, LSTM_HAND_CURVE, LSTM_HAND_MODEL, LSTM_HAND_TRAIN_METRICS
+from pipeline.paths import HAND_DEMOS, LSTM_HAND, LSTM_HAND_CURVE, LSTM_HAND_MODEL
 from pipeline.policies.hand_data import HandDims, HandFrames
 from pipeline.policies.lstm_hand_train import train_lstm_hand
 from pipeline.seeding import derive_seed
 from pipeline.sim.hand import hand_spec
 from stages._common import parse
+
+HEADLINE = ("val_mse", "val_rmse_rad", "train_seconds")
 
 
 def main() -> None:
@@ -37,9 +39,10 @@ def main() -> None:
     result.policy.save(LSTM_HAND_MODEL)
     write_curve(LSTM_HAND_CURVE, result.curve)
     by_source = {s: sum(1 for r in rows if r["episode_index"] in keep and r["source"] == s) for s in ("controller", "teleop")}
-    metrics = result.metrics() | {"episodes": len(keep), "episodes_by_source": by_source, "frames": int(len(frames.episode_index))}
-    write_json(LSTM_HAND_TRAIN_METRICS, metrics)
-    print(json.dumps(metrics))
+    report = result.metrics() | {"episodes": len(keep), "episodes_by_source": by_source, "frames": int(len(frames.episode_index)),
+                                 "wall_time_s": wall_time_s()}  # fmt: skip
+    write_report(report, LSTM_HAND.report, LSTM_HAND.metrics, HEADLINE)
+    print(json.dumps(report))
 
 
 if __name__ == "__main__":

@@ -1,22 +1,24 @@
-"""Stage `objects`: write the procedural object catalog (data/objects/catalog.parquet)."""
+"""Stage `objects`: write the procedural object catalog (data/objects/catalog.parquet) and its summary."""
 
 from __future__ import annotations
 
 import json
 
-from pipeline.artifacts import write_json
+from pipeline.artifacts import wall_time_s, write_report
 from pipeline.errors import exit_on_error
-from pipeline.paths import CATALOG, OBJECTS_SUMMARY
+from pipeline.paths import CATALOG, OBJECTS
 from pipeline.sim.objects import catalog_summary, load_catalog, make_catalog, save_catalog
 from stages._common import parse
+
+HEADLINE = ("objects", "families", "kinds")
 
 
 def main() -> None:
     _, params = parse(__doc__)
-    df = make_catalog(params.objects, params.seed)
-    save_catalog(df, CATALOG)
+    save_catalog(make_catalog(params.objects, params.seed), CATALOG)
     summary = catalog_summary(load_catalog(CATALOG, params.objects))  # validates what was written
-    write_json(OBJECTS_SUMMARY, summary)
+    summary["wall_time_s"] = wall_time_s()
+    write_report(summary, OBJECTS.report, OBJECTS.metrics, HEADLINE)
     print(json.dumps(summary))
 
 

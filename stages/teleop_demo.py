@@ -11,25 +11,28 @@ people), and a check that every converted log reproduces the recorder's own 30 H
 from __future__ import annotations
 
 import json
-import time
 
-from pipeline.artifacts import write_json
+from pipeline.artifacts import wall_time_s, write_report
 from pipeline.errors import exit_on_error
 from pipeline.parallel import worker_count
-from pipeline.paths import TELEOP_DEMO_METRICS, TELEOP_DEMO_PLOT
+from pipeline.paths import TELEOP_DEMO, TELEOP_DEMO_PLOT
 from pipeline.reports.teleop_demo import plot, report
 from pipeline.rollout.teleop_demo import collect_teleop_demo
 from stages._common import parse
 
+HEADLINE = (
+    "variants.shared.success.rate", "variants.full.success.rate", "operator_time.shared.trajectories_per_hour",
+    "operator_time.full.trajectories_per_hour", "operator_time.ratio_shared_over_full",
+)  # fmt: skip
+
 
 def main() -> None:
     _, params = parse(__doc__)
-    started = time.time()
     cfg = params.teleop_demo
     run = collect_teleop_demo(params, worker_count(cfg.workers))
     metrics = report(run, params.operator_model, cfg.session_hours, params.seed)
-    metrics["wall_time_s"] = round(time.time() - started, 1)
-    write_json(TELEOP_DEMO_METRICS, metrics)
+    metrics["wall_time_s"] = wall_time_s()
+    write_report(metrics, TELEOP_DEMO.report, TELEOP_DEMO.metrics, HEADLINE if "operator_time" in metrics else HEADLINE[:2])
     plot(metrics, TELEOP_DEMO_PLOT)
     print(json.dumps({k: metrics[k] for k in ("variants", "operator_time") if k in metrics}, indent=1)[:3000])
 

@@ -27,40 +27,52 @@ def _copy_repo(dst: Path) -> None:
 @pytest.mark.slow
 def test_dvc_repro_smoke_profile(tmp_path):
     _copy_repo(tmp_path)
-    for stale in ("reports/sim/grasp_check.json", "reports/bench/sim.json", "reports/objects/summary.json",
-                  "reports/hand_demos/metrics.json", "reports/lstm_hand/metrics.json", "reports/teleop_demo/metrics.json",
-                  "reports/bench/teleop.json"):
-        (tmp_path / stale).unlink(missing_ok=True)
+    shutil.rmtree(tmp_path / "reports")  # every report must come from this run
     merged = apply_profile(tmp_path / "params.yaml", "smoke", tmp_path / "profiles")
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(merged, sort_keys=False))
     env = os.environ | {"PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}"}
     run = lambda *cmd: subprocess.run(cmd, cwd=tmp_path, env=env, check=True, capture_output=True, text=True)  # noqa: E731
+    read = lambda p: json.loads((tmp_path / p).read_text())  # noqa: E731
     run("git", "init", "-q")
     dvc = str(Path(sys.executable).parent / "dvc")
     first = run(dvc, "repro")
     assert "Running stage 'grasp_check'" in first.stdout
-    report = json.loads((tmp_path / "reports/sim/grasp_check.json").read_text())
+    report = read("reports/grasp_check/report.json")
     assert report["summary"]["objects"] == 6 and len(report["objects"]) == 6
     assert report["summary"]["sim_unstable"] == 0
-    demos = json.loads((tmp_path / "reports/hand_demos/metrics.json").read_text())
+    assert read("reports/grasp_check/metrics.json") == {"summary": {k: report["summary"][k] for k in ("held", "held_fraction", "sim_unstable")}}
+    demos = read("reports/hand_demos/report.json")
     assert demos["episodes"] == 10 and demos["collection"]["collected"] == 10 and demos["rejected"]["episodes"] == 0
     assert (tmp_path / "data/hand_demos/meta/info.json").is_file() and (tmp_path / "models/tactile_ae/encoder.pt").is_file()
-    lstm = json.loads((tmp_path / "reports/lstm_hand/metrics.json").read_text())
+    lstm = read("reports/lstm_hand_eval/report.json")
     assert {"lstm/hand_train", "force_adaptive/unseen", "hand_teleop/unseen"} <= set(lstm["summary"])
-    assert (tmp_path / "reports/lstm_hand/success.png").stat().st_size > 1000
-    teleop = json.loads((tmp_path / "reports/teleop_demo/metrics.json").read_text())
+    assert (tmp_path / "reports/lstm_hand_eval/success.png").stat().st_size > 1000
+    teleop = read("reports/teleop_demo/report.json")
     assert set(teleop["variants"]) == {"shared", "full"} and teleop["variants"]["shared"]["success"]["trials"] == 2
     assert all(v["rejected"]["episodes"] == 0 for v in teleop["variants"].values())
     assert teleop["mcap_roundtrip"]["shared"]["identical"] == 2 and "simulated operator model" in teleop["operator_time"]["source"]
     assert len(list((tmp_path / "data/teleop_demo/logs").glob("*.mcap"))) == 4
     assert (tmp_path / "data/teleop_demo/shared_autonomy/meta/info.json").is_file()
-    assert json.loads((tmp_path / "reports/bench/teleop.json").read_text())["ik_solve"]["n"] > 0
-    bench = json.loads((tmp_path / "reports/bench/sim.json").read_text())
-    assert bench["results"]["handheld_holding"]["ticks_per_s_tactile_on"] > 0
+    assert read("reports/bench/teleop.json")["ik_solve"]["n"] > 0
+    assert read("reports/bench/sim.json")["results"]["handheld_holding"]["ticks_per_s_tactile_on"] > 0
+    assert read("reports/bench/parallel.json")["collection"]["local_2_workers"]["episodes"] == 4
+    dag = read("reports/bench/dag.json")
+    assert dag["stages_without_time"] == [] and set(dag["stages"]) >= {"objects", "teleop_demo", "bench_parallel"}
+    assert dag["total_wall_time_s"] == pytest.approx(sum(s["wall_time_s"] for s in dag["stages"].values()), abs=0.2)
+    summary = read("reports/summary.json")
+    rows = {r["key"]: r for t in summary["tables"] for r in t["rows"]}
+    assert rows["collection_rate.main_shared"]["ours"]["n"] == 2 and rows["dexgrasp_vla.clutter"]["status"] == "missing"
+    assert "| missing |" in (tmp_path / "reports/summary.md").read_text() and (tmp_path / "reports/summary.png").stat().st_size > 10_000
     second = run(dvc, "repro")
     assert "Running stage" not in second.stdout  # nothing changed: nothing runs
-    shown = run(dvc, "metrics", "show", "--json")
-    assert "reports/sim/grasp_check.json" in shown.stdout
+    shown = json.loads(run(dvc, "metrics", "show", "--json").stdout)
+    columns = [leaf for rev in shown.values() for f in rev["data"].values() for leaf in _leaves(f["data"])]
+    assert "reports/grasp_check/metrics.json" in next(iter(shown.values()))["data"]
+    assert len(columns) <= 60, f"{len(columns)} metric columns: declare headline figures only"
+
+
+def _leaves(d: dict, prefix: str = "") -> list[str]:
+    return [x for k, v in d.items() for x in (_leaves(v, f"{prefix}{k}.") if isinstance(v, dict) else [f"{prefix}{k}"])]
 
 
 def test_profile_rejects_unknown_keys(tmp_path):

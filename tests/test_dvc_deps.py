@@ -36,6 +36,7 @@ def test_it_fails_on_a_missing_dep():
 def test_outputs_are_the_paths_of_pipeline_paths():
     known = {v for k, v in vars(paths).items() if isinstance(v, str) and not k.startswith("__")}
     known |= {v.root for v in vars(paths).values() if isinstance(v, paths.DatasetPaths)}
+    known |= {p for v in vars(paths).values() if isinstance(v, paths.ReportPaths) for p in (v.report, v.metrics)}
     known |= {paths.teleop_demo_dataset(v).root for v in paths.TELEOP_DEMO_DATASET_NAMES}
     for name, s in stages().items():
         for kind in ("outs", "metrics", "plots"):
@@ -45,3 +46,30 @@ def test_outputs_are_the_paths_of_pipeline_paths():
                 assert out in known or any(Path(out) in Path(k).parents for k in known), (
                     f"stage {name}: {kind} {out} is not (a folder of) a path of pipeline/paths.py"
                 )
+
+
+def test_metrics_are_headline_files_and_reports_are_outputs():
+    """`dvc exp show` lists every leaf of every metrics file: those are the small headline files; the
+    full report beside each (per-object tables, trials) is an output kept in git, not a metric."""
+    pairs = {v.metrics: v.report for v in vars(paths).values() if isinstance(v, paths.ReportPaths)}
+    for name, s in stages().items():
+        outs = {next(iter(o)) if isinstance(o, dict) else o for o in s.get("outs", [])}
+        for out in s.get("metrics", []):
+            out = next(iter(out)) if isinstance(out, dict) else out
+            assert out in pairs, f"stage {name}: metrics {out} is not the headline file of a ReportPaths"
+            assert pairs[out] in outs, f"stage {name}: its full report {pairs[out]} is not among its outs"
+
+
+def test_report_and_bench_dag_run_after_the_stages_they_read():
+    """`report` reads the report of every stage with a summary row, `bench_dag` every stage's report:
+    each must be a dep, or DVC may run them first, or not again when those reports change."""
+    from benchmarks.dag import SELF, report_of
+    from stages.report import SOURCE_STAGES
+
+    st = stages()
+    rows = {paths.stage_reports(s).report for s in SOURCE_STAGES if s in st}
+    assert rows - set(st["report"]["deps"]) == set()
+    assert paths.BENCH_DAG.report in st["report"]["deps"]
+    timed = {report_of(s) for name, s in st.items() if name not in SELF}
+    assert None not in timed, "every stage declares a headline metrics file beside its report"
+    assert timed - set(st["bench_dag"]["deps"]) == set()

@@ -15,9 +15,10 @@ from dataclasses import replace as dc_replace
 from pathlib import Path
 from typing import Any
 
+from pipeline.codegraph import code_digest
 from pipeline.config import HandDemosConfig, SimConfig
-from pipeline.control.slots import make_hand_policy
-from pipeline.parallel import map_ordered
+from pipeline.control.slots import HAND_POLICIES, make_hand_policy, policy_module
+from pipeline.rollout.collect import file_digest, resumable_map
 from pipeline.rollout.hand_demo import HandDemoSpec, plan_hand_demos, run_hand_demo
 from pipeline.seeding import derive_seed
 from pipeline.sim.hand import hand_spec
@@ -71,9 +72,10 @@ def baselines() -> list[Contender]:
 
 def evaluate(
     sim: SimConfig, catalog_path: Path, cfg: HandDemosConfig, seed: int, n_trials: int, splits: tuple[str, ...],
-    contenders: list[Contender], workers: int,
+    contenders: list[Contender], workers: int, staging: str | Path,
 ) -> list[dict[str, Any]]:  # fmt: skip
-    """Every (contender, split, trial), in parallel workers; one row per trial."""
+    """Every (contender, split, trial), in parallel workers; one row per trial. Finished trials are kept
+    in `staging` (salted with the code and the checkpoints they load), so an interrupted evaluation resumes."""
     catalog = load_catalog(catalog_path)
     jobs = []
     for split in splits:
@@ -81,5 +83,8 @@ def evaluate(
             for contender in contenders:
                 spec = t if contender.params_from_trial == "teleop" else c
                 jobs.append((sim, str(catalog_path), contender, spec, split))
-    return map_ordered(_trial, jobs, workers, desc="hand grasp eval", unit="trial")
+    modules = {__name__, *(policy_module(HAND_POLICIES, c.policy) for c in contenders)}
+    checkpoints = [str(v) for c in contenders for v in c.options.values() if isinstance(v, (str, Path))]
+    salt = code_digest(*sorted(modules)) + file_digest(*checkpoints)
+    return resumable_map(_trial, jobs, workers, staging, "hand grasp eval", salt)
 

@@ -13,12 +13,13 @@ from pipeline.data.episodes import EpisodeMeta
 from pipeline.eval.stats import rate_summary
 from pipeline.operators.workload import Attempt, compare
 from pipeline.reports.collection import rejected_summary
+from pipeline.reports.paper import PAPER_COLLECTION_RATES
 from pipeline.reports.success import bar_chart, figure, fraction_table, save
 from pipeline.rollout.pick_place import VARIANT_LABELS
 from pipeline.rollout.teleop_demo import TeleopDemoRun
 
 NOTE = "operator = simulated VR operator model; success = object at rest inside the target region, hand let go"
-PAPER_RATES = {"shared": 110, "full": 90, "unit": "trajectories/hour/person, measured on people"}
+PAPER_RATES = {**PAPER_COLLECTION_RATES, "unit": "trajectories/hour/person, measured on people"}
 COLOURS = ("tab:green", "tab:orange")
 
 

@@ -1,11 +1,13 @@
-"""Resumable, parallel episode collection into an EpisodeStore (one writer, many worker processes)."""
+"""Resumable, parallel work: episode collection into an EpisodeStore, and trials whose results are kept as they finish."""
 
 from __future__ import annotations
 
 import hashlib
 import json
 import logging
+import os
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from pipeline.artifacts import json_default
@@ -19,7 +21,10 @@ logger = logging.getLogger(__name__)
 def fingerprint(spec: Any, salt: str = "") -> str:
     """A short stable hash of an episode's spec (and `salt`, e.g. the code that runs it): a staged
     episode is reused only if it matches."""
-    text = json.dumps(spec, default=json_default, sort_keys=True) if not hasattr(spec, "__dataclass_fields__") else repr(spec)
+    try:
+        text = repr(spec) if hasattr(spec, "__dataclass_fields__") else json.dumps(spec, default=json_default, sort_keys=True)
+    except TypeError:  # a tuple of configs and specs: their reprs are deterministic
+        text = repr(spec)
     return hashlib.sha256((salt + text).encode()).hexdigest()[:16]
 
 
@@ -68,3 +73,42 @@ def collect(
             store.reject(meta, "invalid_frame", str(e))
     rejected = len(store.rejected())
     return {"planned": len(specs), "reused": reused, "collected": len(todo), "rejected": rejected, "repaired": repaired}
+
+
+def file_digest(*paths: str | Path) -> str:
+    """A short hash of the bytes of `paths` that exist (a checkpoint a trial loads), for a salt."""
+    h = hashlib.sha256()
+    for p in map(Path, paths):
+        if p.is_file():
+            h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def resumable_map(
+    fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int, staging: str | Path, desc: str, salt: str = "", unit: str = "trial",
+) -> list[Any]:  # fmt: skip
+    """[fn(job) for job in jobs] in parallel, each JSON-able result kept in `staging` as it finishes,
+    so a stage interrupted (Ctrl-C, a crash) resumes where it was: a rerun runs only the jobs without
+    a kept result for the same job and `salt` (the code, the checkpoints). Results outside the plan go."""
+    root = Path(staging)
+    root.mkdir(parents=True, exist_ok=True)
+    keys = [fingerprint(job, salt) for job in jobs]
+    for p in root.glob("*.json"):
+        if p.stem not in set(keys):
+            p.unlink()
+    results: dict[int, Any] = {}
+    for i, key in enumerate(keys):
+        path = root / f"{key}.json"
+        if path.is_file():
+            try:
+                results[i] = json.loads(path.read_text())
+            except json.JSONDecodeError:
+                path.unlink()  # a crash mid-write: run it again
+    todo = [i for i in range(len(jobs)) if i not in results]
+    for k, result in imap(fn, [jobs[i] for i in todo], workers, desc=desc, unit=unit, total=len(jobs), initial=len(results)):
+        i = todo[k]
+        tmp = root / f".{keys[i]}.json.tmp"
+        tmp.write_text(json.dumps(result, default=json_default))
+        os.replace(tmp, root / f"{keys[i]}.json")
+        results[i] = result
+    return [results[i] for i in range(len(jobs))]

@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from pipeline.codegraph import code_digest
 from pipeline.config import GraspCheckConfig, SimConfig, replace
 from pipeline.control.grasp_planner import closing_synergy, top_down_pregrasp
 from pipeline.control.ik import ArmIK
 from pipeline.control.trajectory import minimum_jerk
-from pipeline.parallel import map_ordered
+from pipeline.rollout.collect import resumable_map
 from pipeline.seeding import derive_seed
 from pipeline.sim.env import DexEnv, EnvOptions, object_in_hand
 from pipeline.sim.objects import Catalog, cached_catalog, load_catalog
@@ -136,36 +137,37 @@ def scripted_grasp(
     )  # fmt: skip
 
 
-def _worker(args: tuple) -> GraspResult:
+def _worker(args: tuple) -> dict:
     sim, catalog_path, name, cfg, seed = args
-    return grasp_trial(sim, cached_catalog(catalog_path), name, cfg, seed)
+    return asdict(grasp_trial(sim, cached_catalog(catalog_path), name, cfg, seed))
 
 
-def run_grasp_check(sim: SimConfig, catalog_path: Path, cfg: GraspCheckConfig, seed: int, workers: int) -> dict:
-    """Every catalog object (or the first `cfg.max_objects`), in `workers` processes."""
+def run_grasp_check(sim: SimConfig, catalog_path: Path, cfg: GraspCheckConfig, seed: int, workers: int, staging: str | Path) -> dict:
+    """Every catalog object (or the first `cfg.max_objects`), in `workers` processes; finished trials
+    are kept in `staging`, so an interrupted check resumes."""
     catalog = load_catalog(catalog_path)
     names = catalog.names()
     if cfg.max_objects:
         names = names[: cfg.max_objects]
     jobs = [(sim, str(catalog_path), n, cfg, seed) for n in names]
-    results = map_ordered(_worker, jobs, workers, desc="grasp check", unit="object")
-    held = [r for r in results if r.held]
+    rows = resumable_map(_worker, jobs, workers, staging, "grasp check", code_digest(__name__), unit="object")
+    held = [r for r in rows if r["held"]]
     by_family: dict[str, list[int]] = {}
-    for r in results:
-        by_family.setdefault(r.family, [0, 0])
-        by_family[r.family][0] += int(r.held)
-        by_family[r.family][1] += 1
+    for r in rows:
+        by_family.setdefault(r["family"], [0, 0])
+        by_family[r["family"]][0] += int(r["held"])
+        by_family[r["family"]][1] += 1
     return {
         "summary": {
-            "objects": len(results),
+            "objects": len(rows),
             "held": len(held),
-            "held_fraction": round(len(held) / max(len(results), 1), 4),
-            "median_slip_mm_held": round(float(np.median([r.slip_mm for r in held])), 3) if held else None,
-            "median_peak_tip_force_n": round(float(np.median([r.peak_tip_force_n for r in results])), 3),
-            "held_by_family": {f: f"{h}/{t}" for f, (h, t) in sorted(by_family.items())},
-            "sim_unstable": sum(bool(r.unstable) for r in results),
-            "sim_unstable_objects": {r.name: r.unstable for r in results if r.unstable},
-            "protocol": f"handheld, scripted top-down pre-grasp, close {cfg.close_s}s, lift {cfg.lift_m} m, hold {cfg.hold_s} s",
+            "held_fraction": round(len(held) / max(len(rows), 1), 4),
+            "median_slip_mm_held": round(float(np.median([r["slip_mm"] for r in held])), 3) if held else None,
+            "median_peak_tip_force_n": round(float(np.median([r["peak_tip_force_n"] for r in rows])), 3),
+            "sim_unstable": sum(bool(r["unstable"]) for r in rows),
         },
-        "objects": [r.__dict__ for r in results],
+        "held_by_family": {f: f"{h}/{t}" for f, (h, t) in sorted(by_family.items())},
+        "sim_unstable_objects": {r["name"]: r["unstable"] for r in rows if r["unstable"]},
+        "protocol": f"handheld, scripted top-down pre-grasp, close {cfg.close_s}s, lift {cfg.lift_m} m, hold {cfg.hold_s} s",
+        "objects": rows,
     }

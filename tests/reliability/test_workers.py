@@ -7,6 +7,8 @@ import signal
 import time
 from pathlib import Path
 
+import pytest
+import yaml
 from faults import popen
 
 
@@ -31,15 +33,21 @@ def alive(pid: int) -> bool:
         return False
 
 
-def test_kill_9_of_a_parallel_stage_leaves_no_child(project):
+@pytest.mark.parametrize("backend", ["local", "dask"])
+def test_kill_9_of_a_parallel_stage_leaves_no_child(project, backend):
+    raw = yaml.safe_load((project / "params.yaml").read_text())
+    raw["parallel"]["backend"] = backend  # dask: a LocalCluster (nannies and their workers)
+    raw["grasp_check"]["hold_s"] = 1000.0  # long tasks: the workers are busy when the stage dies
+    (project / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     proc = popen(["-m", "stages.grasp_check", "--params", "params.yaml"], project)  # workers: 0 = one per core
     deadline = time.monotonic() + 120
     kids: set[int] = set()
-    while time.monotonic() < deadline and len(kids) < 2:  # the pool's workers (and the resource tracker)
+    while time.monotonic() < deadline and len(kids) < 3:  # two workers and the resource tracker
         time.sleep(0.2)
         kids = descendants(proc.pid)
     assert len(kids) >= 2, "the stage never started its workers"
-    time.sleep(1.0)  # the workers are busy with grasps
+    time.sleep(2.0)  # the workers are busy with grasps
+    kids = descendants(proc.pid)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=10)
     deadline = time.monotonic() + 5

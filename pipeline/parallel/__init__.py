@@ -1,14 +1,21 @@
-"""The one process pool every parallel stage uses: collection, grasp checks, evaluation, publishing.
+"""The one pool every parallel stage uses: collection, grasp checks, evaluation, publishing.
 
 `imap(fn, items, workers)` yields `(index, fn(items[index]))` as each finishes; `map_ordered`
-returns the results in input order. Both show a progress bar with an ETA. `workers <= 1` runs in this process
-(no start-up cost, same results); more runs spawned worker processes that:
-- die with their parent: PR_SET_PDEATHSIG plus a watchdog thread, so a `kill -9` of the stage
-  leaves no worker (and no resource tracker, which exits once its last client is gone);
+returns the results in input order. Both show a progress bar with an ETA. Two backends, chosen by
+params.yaml `parallel` (`configure`, which every stage calls with its params):
+- `local` (the default): `workers <= 1` runs in this process (no start-up cost, same results);
+  more runs spawned worker processes on this machine.
+- `dask`: a Dask cluster, `distributed.LocalCluster` here or an existing one at `parallel.address`
+  (docs/scale_out.md). A task whose worker dies is run again elsewhere: every task is a function of
+  its item alone (an episode of its seed), so results are the same whichever backend and worker count.
+Worker processes:
+- die with their parent (the stage): PR_SET_PDEATHSIG plus a watchdog thread in local workers, a
+  watchdog on the stage's pid in LocalCluster workers, so a `kill -9` of the stage leaves none;
 - use `threads` intra-op threads each (one per core: more only contend), in-process runs too, so
   results do not depend on the worker count;
 - are stopped at once when the caller stops (an error, Ctrl-C): finished results were already yielded.
-`fn` must be a module-level function (it is pickled to the workers).
+`fn` must be picklable (a module-level function or a partial of one); it and what it loads (a model,
+the catalog) stay cached in each worker process across tasks.
 """
 
 from __future__ import annotations
@@ -26,12 +33,34 @@ from typing import TypeVar
 
 from tqdm import tqdm
 
+from pipeline.config import ParallelConfig
+
 T = TypeVar("T")
 R = TypeVar("R")
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 WATCHDOG_S = 0.5
 THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
+
+_BACKEND = ParallelConfig()
+
+
+def configure(cfg: ParallelConfig) -> None:
+    """Use `cfg`'s backend for every `imap` / `map_ordered` of this process (stages call it with params)."""
+    global _BACKEND
+    _BACKEND = cfg
+
+
+@contextmanager
+def backend(cfg: ParallelConfig) -> Iterator[None]:
+    """Use `cfg`'s backend inside the block (tests, benchmarks)."""
+    previous = _BACKEND
+    configure(cfg)
+    try:
+        yield
+    finally:
+        configure(previous)
 
 
 def worker_count(requested: int) -> int:
@@ -50,6 +79,11 @@ def imap(
     bar = tqdm(total=len(items) + initial if total is None else total, initial=initial, desc=desc, unit=unit,
                disable=not progress, dynamic_ncols=True)  # fmt: skip
     try:
+        if _BACKEND.backend == "dask":
+            from pipeline.parallel.dask import dask_imap
+
+            yield from dask_imap(_BACKEND, fn, items, workers, threads, bar)
+            return
         if workers <= 1 or len(items) <= 1:
             with _threads(threads):
                 for i, item in enumerate(items):
@@ -57,12 +91,10 @@ def imap(
                     bar.update(1)
                     yield i, result
             return
-        pool = ProcessPoolExecutor(
-            max_workers=min(workers, len(items)), mp_context=get_context("spawn"),
-            initializer=_init_worker, initargs=(os.getpid(), threads),
-        )  # fmt: skip
+        pool = _local_pool(workers, threads)
+        pending: dict[Future, int] = {}
         try:
-            pending: dict[Future, int] = {pool.submit(fn, item): i for i, item in enumerate(items)}
+            pending = {pool.submit(fn, item): i for i, item in enumerate(items)}
             while pending:
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in sorted(done, key=pending.__getitem__):
@@ -70,8 +102,12 @@ def imap(
                     result = fut.result()
                     bar.update(1)
                     yield i, result
+        except BaseException:
+            _stop(pool)  # an error, Ctrl-C, the caller stopped early: end the workers now
+            raise
         finally:
-            _stop(pool)
+            if pending:  # the caller stopped consuming (e.g. a generator closed early)
+                _stop(pool)
     finally:
         bar.close()
 
@@ -87,8 +123,29 @@ def map_ordered(
     return out  # type: ignore[return-value]
 
 
+_POOLS: dict[tuple[int, int], ProcessPoolExecutor] = {}
+
+
+def _local_pool(workers: int, threads: int) -> ProcessPoolExecutor:
+    """The process's pool of `workers` spawned workers, started once and kept for the next call (its
+    workers keep what they loaded: the catalog, a model), shut down at exit."""
+    key = (workers, threads)
+    if key not in _POOLS:
+        import atexit
+
+        pool = ProcessPoolExecutor(
+            max_workers=workers, mp_context=get_context("spawn"), initializer=_init_worker, initargs=(os.getpid(), threads),
+        )  # fmt: skip
+        _POOLS[key] = pool
+        atexit.register(_stop, pool)
+    return _POOLS[key]
+
+
 def _stop(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and end the workers now (their finished work was already yielded)."""
+    for key, p in list(_POOLS.items()):
+        if p is pool:
+            del _POOLS[key]
     processes = list((getattr(pool, "_processes", None) or {}).values())
     pool.shutdown(wait=False, cancel_futures=True)
     for p in processes:
