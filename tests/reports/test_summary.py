@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from pipeline.reports import summary as S
-from pipeline.reports.compare import changed, main as compare_main
+from pipeline.reports.compare import changed
+from pipeline.reports.compare import main as compare_main
 from pipeline.reports.paper import PAPER_ROWS, Ours, PaperRow
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -91,7 +92,7 @@ def test_holm_can_take_a_comparison_below_alpha_above_it():
 def test_readme_results_section_is_generated_from_the_committed_summary():
     summary = json.loads((ROOT / "reports/summary.json").read_text())
     text = (ROOT / "README.md").read_text()
-    assert S.readme_section(summary) in text, "README Results section is stale: run `python -m pipeline.reports.summary --readme`"
+    assert S.readme_section(summary) in text, "README Results section is stale: run `python -m pipeline.reports.summary`"
 
 
 def test_update_readme_needs_the_markers(tmp_path):
