@@ -91,7 +91,9 @@ stages:
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/tactile_ae.py
-      - pipeline/reports
+      - pipeline/reports/__init__.py
+      - pipeline/reports/collection.py
+      - pipeline/reports/success.py
       - pipeline/rollout
       - pipeline/seeding.py
       - pipeline/sim
@@ -221,7 +223,9 @@ stages:
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/tactile_ae.py
-      - pipeline/reports
+      - pipeline/reports/__init__.py
+      - pipeline/reports/hand_grasp.py
+      - pipeline/reports/success.py
       - pipeline/rollout
       - pipeline/seeding.py
       - pipeline/sim
@@ -308,7 +312,10 @@ stages:
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/tactile_ae.py
-      - pipeline/reports
+      - pipeline/reports/__init__.py
+      - pipeline/reports/collection.py
+      - pipeline/reports/success.py
+      - pipeline/reports/teleop_demo.py
       - pipeline/rollout
       - pipeline/seeding.py
       - pipeline/sessionlog
@@ -445,6 +452,62 @@ stages:
       - reports/bench/parallel.metrics.json:
           cache: false
 
+  bench_session_logs:
+    cmd: python -m benchmarks.session_logs
+    deps:
+      - data/objects/catalog.parquet
+      - benchmarks/__init__.py
+      - benchmarks/probe.py
+      - benchmarks/session_logs.py
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/mcap_convert.py
+      - pipeline/data/publish.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/eval
+      - pipeline/guard.py
+      - pipeline/operators
+      - pipeline/parallel
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/reports/__init__.py
+      - pipeline/reports/collection.py
+      - pipeline/reports/success.py
+      - pipeline/reports/teleop_demo.py
+      - pipeline/rollout
+      - pipeline/seeding.py
+      - pipeline/sessionlog
+      - pipeline/sim
+      - pipeline/teleop
+    params:
+      - seed
+      - sim
+      - hand_demos
+      - teleop
+      - teleop_demo
+      - bench
+    outs:
+      - reports/bench/session_logs.json:
+          cache: false
+    metrics:
+      - reports/bench/session_logs.metrics.json:
+          cache: false
+
   bench_dag:
     cmd: python -m benchmarks.dag
     deps:
@@ -459,6 +522,7 @@ stages:
       - reports/bench/teleop.json
       - reports/bench/policy.json
       - reports/bench/parallel.json
+      - reports/bench/session_logs.json
       - benchmarks/__init__.py
       - benchmarks/dag.py
       - benchmarks/probe.py

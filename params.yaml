@@ -124,6 +124,7 @@ teleop_demo:              # simulated VR operator picks and places every arm_tra
   operator_misjudge_m: [0.02, 0.04]
   operator_tremor_m: [0.0005, 0.002]
   operator_tremor_hz: [6.0, 11.0]
+  log_epoch: "2025-11-01T00:00:00Z"  # session time 0 in the MCAP logs (ISO 8601 UTC): Foxglove opens them at this date, reruns give identical files
 
 operator_model:           # operator time and workload model (docs/operator_model.md); simulated, not people
   reset_s: 12.0
@@ -140,3 +141,4 @@ bench:
   repeats: 5            # blocks, each after a fresh grasp; the JSON reports medians
   parallel_episodes: 64 # hand-demo episodes per backend and worker count (bench_parallel)
   parallel_tasks: 200   # no-op tasks for the per-task overhead
+  session_logs: 6       # teleop_demo sessions recorded in every log format (bench_session_logs)

@@ -12,6 +12,7 @@ import dataclasses
 import math
 import numbers
 from dataclasses import asdict, dataclass, field
+from datetime import datetime, timedelta
 from typing import Any, Literal, TypeVar
 
 from pipeline.errors import ConfigError
@@ -348,8 +349,14 @@ class TeleopDemoConfig:
     operator_misjudge_m: Range = (0.02, 0.04)
     operator_tremor_m: Range = (0.0005, 0.002)
     operator_tremor_hz: Range = (6.0, 11.0)
+    log_epoch: str = "2025-11-01T00:00:00Z"  # ISO 8601 UTC instant of session time 0 in the MCAP logs (same bytes every run)
 
     def __post_init__(self) -> None:
+        try:
+            utc = datetime.fromisoformat(self.log_epoch).utcoffset() == timedelta(0)
+        except (TypeError, ValueError):
+            utc = False
+        _check(utc, "teleop_demo.log_epoch", "must be an ISO 8601 UTC time such as 2025-11-01T00:00:00Z", self.log_epoch)
         _check(self.repeats >= 1, "teleop_demo.repeats", "must be >= 1", self.repeats)
         _check(set(self.variants) <= {"shared", "full"} and len(self.variants) >= 1, "teleop_demo.variants", "must list shared and/or full", self.variants)
         _check(0 <= self.operator_misjudge_prob <= 1, "teleop_demo.operator_misjudge_prob", "must be in [0, 1]", self.operator_misjudge_prob)
@@ -404,16 +411,18 @@ class ParallelConfig:
 
 @dataclass(frozen=True)
 class BenchConfig:
-    """The benchmarks: simulation speed (ticks per block, blocks) and scale-out (episodes, no-op tasks)."""
+    """The benchmarks: simulation speed (ticks per block, blocks), scale-out (episodes, no-op tasks) and
+    session-log size (teleop_demo sessions recorded in every log format)."""
 
     ticks: int = 600
     repeats: int = 5
     parallel_episodes: int = 64  # hand-demo episodes timed per backend and worker count
     parallel_tasks: int = 200  # no-op tasks for the per-task overhead
+    session_logs: int = 6  # teleop_demo sessions (alternately shared / full) recorded in every format
 
     def __post_init__(self) -> None:
-        _check(min(self.ticks, self.repeats, self.parallel_episodes, self.parallel_tasks) >= 1, "bench", "every count must be >= 1",
-               (self.ticks, self.repeats, self.parallel_episodes, self.parallel_tasks))  # fmt: skip
+        counts = (self.ticks, self.repeats, self.parallel_episodes, self.parallel_tasks, self.session_logs)
+        _check(min(counts) >= 1, "bench", "every count must be >= 1", counts)
 
 
 @dataclass(frozen=True)

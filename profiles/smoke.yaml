@@ -24,3 +24,4 @@ bench:
   repeats: 2
   parallel_episodes: 4
   parallel_tasks: 20
+  session_logs: 2

@@ -1,12 +1,13 @@
 """Converts a session log (MCAP) into LeRobot-ready 30 Hz frames of the arm_hand schema, causally.
 
-docs/session_logs.md describes the topics and the time synchronisation; pipeline/sessionlog/reader.py
-reads the log itself.
+Every non-image feature comes back exactly as the recorder had it; camera images come back from
+H.264 within IMAGE_PSNR_BOUND_DB (pipeline/sessionlog/format.py) of the rendered ones, and exactly
+from PNG. docs/session_logs.md describes the topics and the time synchronisation;
+pipeline/sessionlog/reader.py reads the log itself.
 """
 
 from __future__ import annotations
 
-import base64
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -34,14 +35,16 @@ from pipeline.sessionlog.format import (
     CAMERA_PREFIX,
     HAND_COMMAND,
     HAND_STATE,
+    IMAGE_PSNR_BOUND_DB,
     LABELS,
     TACTILE_FORCE,
     TACTILE_RAW,
     TACTILE_SLIP,
-    image_from_png,
     tensor_from_message,
 )
 from pipeline.sessionlog.reader import SessionLog, Stream, load_log, log_metadata
+from pipeline.sessionlog.schemas import JOINT_STATES_SCHEMA
+from pipeline.sessionlog.video import decode_images, psnr
 
 SYNC_MODES = ("previous", "interpolate")
 # A frame is the tick (/labels stamp) nearest its nominal time t0 + k/fps when one lies within this
@@ -107,17 +110,24 @@ def _interpolate(stream: Stream, values: np.ndarray, frame_ns: np.ndarray, path:
 
 
 def _field(stream: Stream, name: str, path: Path) -> np.ndarray:
-    """(N, n) float64 of a JSON number-array field of every message."""
+    """(N, n) float64 of a joint field of every message: `position` or `effort` of a foxglove.JointStates
+    (one value per joint), `position` of a dexcopilot.JointCommand."""
     try:
-        return np.array([m[name] for m in stream.messages()], dtype=np.float64).reshape(len(stream.data), -1)
-    except (KeyError, ValueError, TypeError) as e:
+        if stream.schema == JOINT_STATES_SCHEMA:
+            rows = [[getattr(j, name) for j in m.joints] for m in stream.messages()]
+        else:
+            rows = [list(getattr(m, name)) for m in stream.messages()]
+        return np.array(rows, dtype=np.float64).reshape(len(stream.data), -1)
+    except (AttributeError, ValueError, TypeError) as e:
         raise DatasetError(f"{path}: stream {stream.topic!r}: field {name!r} is missing or ragged ({e})") from None
 
 
 def _names(stream: Stream, prefix: str, path: Path) -> list[str]:
     if not stream.data:
         raise DatasetError(f"{path}: stream {stream.topic!r} has no messages")
-    return [prefix + n for n in stream.message(0)["name"]]
+    m = stream.message(0)
+    names = [j.name for j in m.joints] if stream.schema == JOINT_STATES_SCHEMA else list(m.name)
+    return [prefix + n for n in names]
 
 
 class _Converter:
@@ -149,19 +159,21 @@ class _Converter:
         s = self.log.stream(LABELS, key)
         idx = _previous(s, self.frame_ns, self.log.path)  # ints are never interpolated
         messages = s.messages()
-        return np.array([int(messages[i][name]) for i in idx], dtype=np.int64)[:, None]
+        return np.array([int(getattr(messages[i], name)) for i in idx], dtype=np.int64)[:, None]
 
-    def image(self, camera: str, key: str) -> np.ndarray:
+    def image(self, camera: str, key: str, shape: tuple[int, ...]) -> np.ndarray:
+        """(T, H, W, 3) uint8: each frame's latest image; an H.264 stream is decoded from its start."""
         s = self.log.stream(CAMERA_PREFIX + camera, key)
         idx = _previous(s, self.frame_ns, self.log.path)  # images are never interpolated
-        cache: dict[int, np.ndarray] = {}
-        for i in np.unique(idx):
-            msg = s.message(int(i))
-            if msg.get("format") != "png":
-                got = msg.get("format")
-                raise DatasetError(f"{self.log.path}: stream {s.topic!r} has image format {got!r}, expected png")
-            cache[int(i)] = image_from_png(base64.b64decode(msg["data"]))
-        return np.stack([cache[int(i)] for i in idx])
+        messages = s.messages()[: int(idx.max()) + 1]
+        formats = sorted({m.format for m in messages})
+        if len(formats) != 1:
+            raise DatasetError(f"{self.log.path}: stream {s.topic!r} mixes image formats {formats}")
+        try:
+            images = decode_images(formats[0], [m.data for m in messages], shape=(shape[0], shape[1]))
+        except ValueError as e:
+            raise DatasetError(f"{self.log.path}: stream {s.topic!r}: {e}") from None
+        return np.stack([images[int(i)] for i in idx])
 
     def check_names(self, schema: DatasetSchema, key: str, parts: Sequence[tuple[str, str]]) -> None:
         got = [n for topic, prefix in parts for n in _names(self.log.stream(topic, key), prefix, self.log.path)]
@@ -179,7 +191,7 @@ def session_frames(
     the first /labels stamp to the last: frame k is the tick nearest t0 + k/fps (within a quarter period,
     else that nominal time; its time is in "frame_times_s").
     observation.state = [/arm/joint_states | /hand/joint_states] positions, observation.effort = hand
-    efforts, tactile from the /tactile tensors, images from /camera/<name> PNGs, action =
+    efforts, tactile from the /tactile tensors, images from /camera/<name> (H.264, JPEG or PNG), action =
     [/arm/action | /hand/command], provenance.* from /labels (int64).
 
     Time synchronisation never uses data stamped after the frame time:
@@ -228,7 +240,7 @@ def session_frames(
     frames: dict[str, np.ndarray] = {}
     for f in schema.features:
         if f.key.startswith(OBS_IMAGES_PREFIX):
-            frames[f.key] = c.image(f.key.removeprefix(OBS_IMAGES_PREFIX), f.key)
+            frames[f.key] = c.image(f.key.removeprefix(OBS_IMAGES_PREFIX), f.key, f.shape)
         elif f.key in builders:
             a = builders[f.key]()
             frames[f.key] = a if f.dtype == "int64" else a.astype(np.float32)
@@ -242,18 +254,34 @@ def session_frames(
     return frames, meta
 
 
-
-
 def check_roundtrip(store: EpisodeStore, log_of: Callable[[int], Path], schema: DatasetSchema, fps: float) -> dict[str, Any]:
-    """Convert every staged episode's session log (`log_of(index)`) back to frames: they must equal
-    the frames the recorder staged, exactly. Raises DatasetError naming the episodes that differ."""
-    checked, bad = 0, []
+    """Convert every staged episode's session log (`log_of(index)`) back to frames: every non-image
+    feature must equal the frames the recorder staged exactly, and every camera frame must be within
+    IMAGE_PSNR_BOUND_DB of the staged (rendered) one. Raises DatasetError naming the episodes that
+    differ. "identical" counts the episodes that pass; "image_psnr_min_db" is the worst frame (None:
+    no cameras, or lossless ones)."""
+    checked, bad, worst = 0, [], float("inf")
     for index in store.done_indices():
         staged = store.load(index).frames
         converted, _ = session_frames(log_of(index), schema, fps=fps, sync="previous")
         checked += 1
-        if not (set(staged) == set(converted) and all(np.array_equal(staged[k], converted[k]) for k in staged)):
+        ok = set(staged) == set(converted)
+        for key in sorted(staged) if ok else ():
+            a, b = staged[key], converted[key]
+            if key.startswith(OBS_IMAGES_PREFIX) and a.shape == b.shape:
+                low = min((psnr(x, y) for x, y in zip(a, b, strict=True)), default=float("inf"))
+                worst = min(worst, low)
+                ok = ok and low >= IMAGE_PSNR_BOUND_DB
+            else:
+                ok = ok and np.array_equal(a, b)
+        if not ok:
             bad.append(index)
     if bad:
-        raise DatasetError(f"{store.root}: the MCAP logs of episodes {bad[:10]} do not convert back to the recorded frames")
-    return {"checked": checked, "identical": checked, "sync": "previous"}
+        raise DatasetError(
+            f"{store.root}: the MCAP logs of episodes {bad[:10]} do not convert back to the recorded frames "
+            f"(non-image features exactly, images within {IMAGE_PSNR_BOUND_DB} dB PSNR)"
+        )
+    return {
+        "checked": checked, "identical": checked, "sync": "previous", "image_psnr_bound_db": IMAGE_PSNR_BOUND_DB,
+        "image_psnr_min_db": None if worst == float("inf") else round(worst, 2),
+    }  # fmt: skip

@@ -152,5 +152,3 @@ PIPELINE_ROWS: tuple[PaperRow, ...] = (
        _teleop_success("shared")),
     _P("pipeline", "teleop_full", "pick-and-place, full teleoperation", None, "%", "teleop_demo", _teleop_success("full")),
 )  # fmt: skip
-
-PAPER_COLLECTION_RATES = {r.key.removeprefix("main_"): r.paper for r in PAPER_ROWS if r.key.startswith("main_")}

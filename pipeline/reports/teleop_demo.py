@@ -13,13 +13,11 @@ from pipeline.data.episodes import EpisodeMeta
 from pipeline.eval.stats import rate_summary
 from pipeline.operators.workload import Attempt, compare
 from pipeline.reports.collection import rejected_summary
-from pipeline.reports.paper import PAPER_COLLECTION_RATES
 from pipeline.reports.success import bar_chart, figure, fraction_table, save
 from pipeline.rollout.pick_place import VARIANT_LABELS
 from pipeline.rollout.teleop_demo import TeleopDemoRun
 
 NOTE = "operator = simulated VR operator model; success = object at rest inside the target region, hand let go"
-PAPER_RATES = {**PAPER_COLLECTION_RATES, "unit": "trajectories/hour/person, measured on people"}
 COLOURS = ("tab:green", "tab:orange")
 
 
@@ -55,7 +53,7 @@ def report(run: TeleopDemoRun, model: OperatorTimeModel, session_hours: float, s
         keys = ("trajectories_per_hour", "mean_time_per_trajectory_s", "time_split_s", "fatigue_end", "workload")
         out["operator_time"] = {
             "source": c["source"], "ratio_shared_over_full": c["ratio_trajectories_per_hour"],
-            **{v: {k: c[v][k] for k in keys} for v in ("shared", "full")}, "paper": PAPER_RATES,
+            **{v: {k: c[v][k] for k in keys} for v in ("shared", "full")}, "paper": "beside the paper's in reports/summary.md",
         }  # fmt: skip
     out["log_bytes"] = run.log_bytes
     out["note"] = NOTE

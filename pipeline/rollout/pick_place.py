@@ -6,6 +6,7 @@ recorded to MCAP.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,6 +50,7 @@ class PickPlaceSpec:
     operator: VROperatorParams
     controller: ForceAdaptiveParams  # the copilot (shared autonomy)
     hand_teleop: HandTeleopParams  # the operator's hand (full teleoperation)
+    log_epoch: str  # the session log's time 0 (teleop_demo.log_epoch, ISO 8601 UTC)
 
 
 def task_text(obj: str) -> str:
@@ -65,9 +67,12 @@ def hand_slot(spec: PickPlaceSpec, env: DexEnv) -> HandSlot:
 
 def run_pick_place(
     sim: SimConfig, catalog: Catalog, spec: PickPlaceSpec, limits: MappingLimits, max_time_s: float,
-    log_path: Path | None = None, render: bool = False,
+    log_path: Path | None = None, render: bool = False, recorder_type: Callable[..., Any] = SessionRecorder,
 ) -> SessionResult:  # fmt: skip
-    """Run and record one session; `meta` carries success, timing and the operator's workload."""
+    """Run and record one session; `meta` carries success, timing and the operator's workload.
+
+    recorder_type: what writes the log at `log_path` (SessionRecorder's arguments, the spec's epoch
+    included); benchmarks/session_logs.py passes one that writes several formats of the same session."""
     env = DexEnv(replace(sim, render=render, tactile=True), catalog, EnvOptions(mode="arm", scene="pick_place", max_time_s=max_time_s + 5))
     recorder = None
     try:
@@ -80,9 +85,9 @@ def run_pick_place(
         hand = hand_slot(spec, env)
         if log_path is not None:
             cams = tuple(c for c in env.sim.cameras if f"image_{c}" in obs)
-            recorder = SessionRecorder(
+            recorder = recorder_type(
                 Path(log_path), arm_joints=UR.JOINTS, hand_joints=[a.joint for a in env.hand.actuators],
-                fingers=env.hand.finger_names, cameras=cams, metadata=session_metadata(spec),
+                fingers=env.hand.finger_names, cameras=cams, metadata=session_metadata(spec), epoch=spec.log_epoch,
             )  # fmt: skip
         arm = OperatorArm(operator, ArmIK(sim.hand, 1.0 / operator.rate_hz), limits, obs["arm_target"], sim.control_hz)
         result = run_session(env, obs, arm, hand, recorder=recorder, max_time_s=max_time_s)
@@ -137,8 +142,9 @@ def pick_place_code() -> tuple[str, ...]:
 
 
 def default_spec(index: int, variant: str, obj: str, seed: int) -> PickPlaceSpec:
-    """A spec with the default operator, controller and hand teleop (for tests and quick trials)."""
-    return PickPlaceSpec(index, variant, obj, 0, seed, VROperatorParams(), ForceAdaptiveParams(), HandTeleopParams())
+    """A spec with the default operator, controller, hand teleop and log epoch (for tests and quick trials)."""
+    return PickPlaceSpec(index, variant, obj, 0, seed, VROperatorParams(), ForceAdaptiveParams(), HandTeleopParams(),
+                         TeleopDemoConfig().log_epoch)  # fmt: skip
 
 
 def plan_pick_place(cfg: TeleopDemoConfig, hand_demos: HandDemosConfig, catalog: Catalog, seed: int) -> list[PickPlaceSpec]:
@@ -158,6 +164,6 @@ def plan_pick_place(cfg: TeleopDemoConfig, hand_demos: HandDemosConfig, catalog:
                     seed=derive_seed(seed, "teleop_demo", obj, repeat),
                     operator=operator_params(r, cfg.operator_ranges()),
                     controller=controller_params(r, hand_demos.ranges("controller")),
-                    hand_teleop=hand_teleop_params(r, hand_demos.ranges("teleop")),
+                    hand_teleop=hand_teleop_params(r, hand_demos.ranges("teleop")), log_epoch=cfg.log_epoch,
                 ))  # fmt: skip
     return specs

@@ -1,30 +1,30 @@
-"""The session log format: topic names, message schemas (Foxglove's where one fits, else
-`dexcopilot.*` JSON schemas) and the message codecs, shared by the recorder (pipeline/teleop/recorder.py)
-and the reader (pipeline/data/mcap_convert.py). The topic table is in docs/session_logs.md.
+"""The session log format (3): topics, the clock (an epoch plus session time), the camera codec
+settings and their PSNR bound, and the message builders and parsers that the recorder
+(pipeline/sessionlog/recorder.py) and the reader (pipeline/sessionlog/reader.py) share. The schemas
+are in schemas.py, the camera codecs in video.py, the topic table in docs/session_logs.md.
 """
 
 from __future__ import annotations
 
-import base64
-import io
 import json
 from collections.abc import Mapping, Sequence
+from datetime import datetime, timedelta, timezone
 from typing import Any
 
 import numpy as np
-from PIL import Image
 
 from pipeline.artifacts import json_default
+from pipeline.sessionlog.schemas import JOINT_STATES_SCHEMA, POSE_SCHEMA, TENSOR_SCHEMA, new_message
 
-LOG_FORMAT = 2  # bump when a topic, schema or field of the log changes (2: /events, handback)
+# 2: /events, handback; 3: protobuf with Foxglove's schemas, H.264 cameras, sparse tensors, log time = epoch + session time
+LOG_FORMAT = 3
 LOG_KEY_PREFIX = "log."  # metadata keys the recorder writes itself; callers may not use them
 SESSION_RECORD = "session"
 SUMMARY_RECORD = "summary"
-DEFAULT_CHUNK_BYTES = 1 << 20  # uncompressed chunk size: what a crash can lose at most
+DEFAULT_CHUNK_BYTES = 1 << 18  # uncompressed chunk size: what a crash can lose at most (~1.5 s of a session)
 
 VR_POSE = "/vr/pose"
 VR_INPUT = "/vr/input"
-VR_STATUS = "/vr/status"
 ARM_COMMAND = "/arm/command"
 ARM_TARGET_POSE = "/arm/target_pose"
 ARM_STATE = "/arm/joint_states"
@@ -40,113 +40,48 @@ LABELS = "/labels"
 EVENTS = "/events"
 CAMERA_PREFIX = "/camera/"
 
-POSE_SCHEMA = "foxglove.PoseInFrame"
-IMAGE_SCHEMA = "foxglove.CompressedImage"
-VR_INPUT_SCHEMA = "dexcopilot.VRInput"
-VR_STATUS_SCHEMA = "dexcopilot.VRStatus"
-JOINT_COMMAND_SCHEMA = "dexcopilot.JointCommand"
-JOINT_STATE_SCHEMA = "dexcopilot.JointState"
-TENSOR_SCHEMA = "dexcopilot.Tensor"
-LABELS_SCHEMA = "dexcopilot.Labels"
-EVENT_SCHEMA = "dexcopilot.Event"
+# ---------------------------------------------------------------- cameras
+IMAGE_CODECS = ("h264", "jpeg", "png")  # the recorder's `image_codec`: h264 by default, png is lossless
+H264_CRF = 22  # x264 constant quality (lower: better and bigger; 20: +16 % bytes); see IMAGE_PSNR_BOUND_DB
+H264_PRESET = "slow"  # ~1.5 ms a 96 x 128 frame; 5 % smaller than "medium" at the same quality
+H264_KEYFRAME_INTERVAL = 300  # frames (10 s at 30 Hz): a seek decodes at most this many (5 % smaller than 4 s)
+JPEG_QUALITY = 90
+PNG_LEVEL = 1  # zlib level: speed over size (PNG is the lossless option)
+# Every H.264 camera frame decodes to within this PSNR of the rendered image (RGB, dB); check_roundtrip
+# (pipeline/data/mcap_convert.py) holds every converted teleop_demo episode to it. Measured on the
+# 96 x 128 renders of one shared-autonomy session per arm_train object (20 sessions, 16.9k frames)
+# at H264_CRF 22: worst frame 31.2 dB (a red mug filling the wrist camera), 0.1 % of frames below
+# 32.8, median 36.0 (benchmarks/session_logs.py measures its sessions the same way). The worst frames
+# are chroma-bound: 4:2:0 alone takes that frame to 32.5 dB, and CRF 20 gains it only 0.4 dB. The
+# bound leaves 1.2 dB below the worst frame seen. JPEG (JPEG_QUALITY, 4:4:4) stays above it; PNG is exact.
+IMAGE_PSNR_BOUND_DB = 30.0
 
-# ---------------------------------------------------------------- JSON schemas
-
-_TIME = {
-    "type": "object", "title": "time",
-    "properties": {
-        "sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999},
-    },
-}  # fmt: skip
-_NUMBERS = {"type": "array", "items": {"type": "number"}}
-_NAMES = {"type": "array", "items": {"type": "string"}}
+# ---------------------------------------------------------------- the clock
+UNIX_EPOCH = "1970-01-01T00:00:00Z"  # the recorder's default epoch: log time = session time
 
 
-def _xyz(title: str, axes: str) -> dict[str, Any]:
-    props = {a: {"type": "number"} for a in axes}
-    return {"title": title, "type": "object", "properties": props, "required": list(axes)}
+def epoch_ns(text: str) -> int:
+    """An ISO 8601 UTC instant ("2025-11-01T00:00:00Z") -> integer ns since 1970-01-01 UTC."""
+    try:
+        when: datetime | None = datetime.fromisoformat(text)
+    except (TypeError, ValueError):
+        when = None
+    if when is None or when.utcoffset() != timedelta(0):
+        raise ValueError(f"log epoch {text!r}: expected an ISO 8601 UTC time such as 2025-11-01T00:00:00Z")
+    d = when - datetime(1970, 1, 1, tzinfo=timezone.utc)
+    ns = (d.days * 86_400 + d.seconds) * 1_000_000_000 + d.microseconds * 1_000
+    if ns < 0:
+        raise ValueError(f"log epoch {text!r} is before 1970-01-01T00:00:00Z")
+    return ns
 
 
-def _object(title: str, description: str, properties: dict[str, Any], required: Sequence[str]) -> dict[str, Any]:
-    return {
-        "title": title, "description": description, "type": "object", "properties": properties,
-        "required": list(required),
-    }  # fmt: skip
-
-
-# Foxglove's own JSON schemas (foxglove-sdk schemas/jsonschema), less their optional lineage fields.
-SCHEMAS: dict[str, dict[str, Any]] = {
-    POSE_SCHEMA: _object(
-        POSE_SCHEMA, "A timestamped pose for an object or reference frame in 3D space",
-        {
-            "timestamp": _TIME, "frame_id": {"type": "string"},
-            "pose": _object(
-                "foxglove.Pose", "Pose in 3D space",
-                {"position": _xyz("foxglove.Vector3", "xyz"), "orientation": _xyz("foxglove.Quaternion", "xyzw")},
-                ["position", "orientation"],
-            ),
-        },
-        ["timestamp", "frame_id", "pose"],
-    ),
-    IMAGE_SCHEMA: _object(
-        IMAGE_SCHEMA, "A compressed image",
-        {
-            "timestamp": _TIME, "frame_id": {"type": "string"},
-            "data": {"type": "string", "contentEncoding": "base64"}, "format": {"type": "string"},
-        },
-        ["timestamp", "frame_id", "data", "format"],
-    ),
-    VR_INPUT_SCHEMA: _object(
-        VR_INPUT_SCHEMA, "VR controller buttons and hand tracking of one sample (its pose is on /vr/pose)",
-        {
-            "timestamp": _TIME, "seq": {"type": "integer"}, "t_sender": {"type": "number"},
-            "engage": {"type": "boolean"}, "release": {"type": "boolean"}, "handback": {"type": "boolean"},
-            "hand": {"type": ["array", "null"], "items": {"type": "number"}},
-        },
-        ["timestamp", "seq", "t_sender", "engage", "release", "handback", "hand"],
-    ),
-    VR_STATUS_SCHEMA: _object(
-        VR_STATUS_SCHEMA, "One per VR tick: stale is true when no fresh sample arrived (the arm holds)",
-        {"timestamp": _TIME, "stale": {"type": "boolean"}}, ["timestamp", "stale"],
-    ),
-    JOINT_COMMAND_SCHEMA: _object(
-        JOINT_COMMAND_SCHEMA, "Joint position targets, rad; engaged (arm IK only): the clutch was held",
-        {"timestamp": _TIME, "name": _NAMES, "position": _NUMBERS, "engaged": {"type": "boolean"}},
-        ["timestamp", "name", "position"],
-    ),
-    JOINT_STATE_SCHEMA: _object(
-        JOINT_STATE_SCHEMA, "Joint positions (rad) and actuator efforts (N m; empty where not measured)",
-        {"timestamp": _TIME, "name": _NAMES, "position": _NUMBERS, "effort": _NUMBERS},
-        ["timestamp", "name", "position", "effort"],
-    ),
-    TENSOR_SCHEMA: _object(
-        TENSOR_SCHEMA, "An n-d array: data is base64 of its little-endian bytes in C order",
-        {
-            "timestamp": _TIME, "shape": {"type": "array", "items": {"type": "integer"}},
-            "dtype": {"type": "string", "enum": ["float32"]}, "data": {"type": "string", "contentEncoding": "base64"},
-        },
-        ["timestamp", "shape", "dtype", "data"],
-    ),
-    LABELS_SCHEMA: _object(
-        LABELS_SCHEMA, "Who produced this tick's arm and hand actions (pipeline.data.schema.Source codes)",
-        {
-            "timestamp": _TIME, "arm_source": {"type": "integer"}, "hand_source": {"type": "integer"},
-            "intervention": {"type": "boolean"},
-        },
-        ["timestamp", "arm_source", "hand_source", "intervention"],
-    ),
-    EVENT_SCHEMA: _object(
-        EVENT_SCHEMA, "Control of the arm changed hands: takeover (the operator took over from a policy) or handback",
-        {"timestamp": _TIME, "event": {"type": "string", "enum": ["takeover", "handback"]}}, ["timestamp", "event"],
-    ),
-}  # fmt: skip
-
-
-# ---------------------------------------------------------------- message helpers
+def utc_now() -> str:
+    """The wall clock as an ISO 8601 UTC instant, to the millisecond (a live session's epoch)."""
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds").replace("+00:00", "Z")
 
 
 def time_ns(t: float) -> int:
-    """Session time `t` (s, >= 0) -> integer nanoseconds, the log's clock."""
+    """Session time `t` (s, >= 0) -> integer nanoseconds of session time."""
     ns = int(round(t * 1e9))
     if ns < 0:
         raise ValueError(f"session time must be >= 0 s, got {t}")
@@ -154,51 +89,66 @@ def time_ns(t: float) -> int:
 
 
 def stamp(ns: int) -> dict[str, int]:
-    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+    """A google.protobuf.Timestamp's fields for `ns` nanoseconds since 1970 (epoch + session time)."""
+    return {"seconds": ns // 1_000_000_000, "nanos": ns % 1_000_000_000}
 
 
-def pose_message(ns: int, frame_id: str, pose: np.ndarray) -> dict[str, Any]:
+# ---------------------------------------------------------------- messages
+
+
+def pose_message(ns: int, frame_id: str, pose: np.ndarray) -> Any:
     """A foxglove.PoseInFrame from our (7,) [x, y, z, qw, qx, qy, qz] pose (m; Foxglove wants x, y, z, w)."""
     p = np.asarray(pose, dtype=np.float64).reshape(7).tolist()
-    return {
-        "timestamp": stamp(ns), "frame_id": frame_id,
-        "pose": {
-            "position": {"x": p[0], "y": p[1], "z": p[2]},
-            "orientation": {"x": p[4], "y": p[5], "z": p[6], "w": p[3]},  # ours: w first; Foxglove's: w last
-        },
-    }  # fmt: skip
+    return new_message(
+        POSE_SCHEMA, timestamp=stamp(ns), frame_id=frame_id,
+        pose={"position": {"x": p[0], "y": p[1], "z": p[2]},
+              "orientation": {"x": p[4], "y": p[5], "z": p[6], "w": p[3]}},  # ours: w first; Foxglove's: w last
+    )  # fmt: skip
 
 
-def pose_from_message(msg: Mapping[str, Any]) -> np.ndarray:
+def pose_from_message(msg: Any) -> np.ndarray:
     """(7,) float64 [x, y, z, qw, qx, qy, qz] from a foxglove.PoseInFrame message (inverse of pose_message)."""
-    p, q = msg["pose"]["position"], msg["pose"]["orientation"]
-    return np.array([p["x"], p["y"], p["z"], q["w"], q["x"], q["y"], q["z"]], dtype=np.float64)
+    p, q = msg.pose.position, msg.pose.orientation
+    return np.array([p.x, p.y, p.z, q.w, q.x, q.y, q.z], dtype=np.float64)
 
 
-def tensor_message(ns: int, a: np.ndarray) -> dict[str, Any]:
-    """A dexcopilot.Tensor: float32, little-endian, C order, base64 (exact round trip)."""
+def joint_states_message(ns: int, names: Sequence[str], position: Sequence[float], effort: Sequence[float] | None) -> Any:
+    """A foxglove.JointStates: one joint per name (rad; effort N m, left unset where not measured)."""
+    if effort is None:
+        joints = [{"name": n, "position": p} for n, p in zip(names, position, strict=True)]
+    else:
+        joints = [{"name": n, "position": p, "effort": e} for n, p, e in zip(names, position, effort, strict=True)]
+    return new_message(JOINT_STATES_SCHEMA, timestamp=stamp(ns), joints=joints)
+
+
+def tensor_message(ns: int, a: np.ndarray) -> Any:
+    """A dexcopilot.Tensor: float32, stored sparsely and exactly. `nonzero` is one bit per element (C
+    order, numpy.packbits order) set where the element's bits are not all zero (so -0.0 is kept);
+    `data` holds those elements' little-endian bytes as byte planes: every element's first byte, then
+    every element's second byte... (the exponent bytes sit together and compress)."""
     a = np.ascontiguousarray(a, dtype="<f4")
-    data = base64.b64encode(a.tobytes()).decode()
-    return {"timestamp": stamp(ns), "shape": list(a.shape), "dtype": "float32", "data": data}
+    bits = a.view("<u4").reshape(-1)
+    nz = bits != 0
+    data = bits[nz].view(np.uint8).reshape(-1, 4).T.tobytes()
+    return new_message(TENSOR_SCHEMA, timestamp=stamp(ns), shape=list(a.shape), dtype="float32",
+                       nonzero=np.packbits(nz).tobytes(), data=data)  # fmt: skip
 
 
-def tensor_from_message(msg: Mapping[str, Any]) -> np.ndarray:
-    if msg["dtype"] != "float32":
-        raise ValueError(f"dexcopilot.Tensor dtype {msg['dtype']!r} is not float32")
-    return np.frombuffer(base64.b64decode(msg["data"]), dtype="<f4").reshape(msg["shape"]).astype(np.float32)
-
-
-def png_bytes(image: np.ndarray, level: int) -> bytes:
-    """(H, W, 3) uint8 RGB -> PNG bytes (zlib `level` 0-9: speed against size; always lossless)."""
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(image, dtype=np.uint8), "RGB").save(buf, format="PNG", compress_level=level)
-    return buf.getvalue()
-
-
-def image_from_png(data: bytes) -> np.ndarray:
-    """PNG bytes -> (H, W, 3) uint8 RGB."""
-    with Image.open(io.BytesIO(data)) as im:
-        return np.asarray(im.convert("RGB"), dtype=np.uint8)
+def tensor_from_message(msg: Any) -> np.ndarray:
+    """The float32 array of a dexcopilot.Tensor (inverse of tensor_message); ValueError if inconsistent."""
+    if msg.dtype != "float32":
+        raise ValueError(f"dexcopilot.Tensor dtype {msg.dtype!r} is not float32")
+    shape = tuple(int(n) for n in msg.shape)
+    n = int(np.prod(shape))
+    if len(msg.nonzero) != (n + 7) // 8:
+        raise ValueError(f"dexcopilot.Tensor of shape {shape}: {len(msg.nonzero)} mask bytes, expected {(n + 7) // 8}")
+    nz = np.unpackbits(np.frombuffer(msg.nonzero, np.uint8), count=n).astype(bool)
+    k = int(nz.sum())
+    if len(msg.data) != 4 * k:
+        raise ValueError(f"dexcopilot.Tensor: {k} nonzero elements but {len(msg.data)} data bytes")
+    bits = np.zeros(n, dtype="<u4")
+    bits[nz] = np.frombuffer(msg.data, np.uint8).reshape(4, k).T.copy().view("<u4").reshape(k)
+    return bits.view("<f4").reshape(shape).astype(np.float32)
 
 
 def encode_metadata(values: Mapping[str, Any], strict: bool = True) -> dict[str, str]:
@@ -213,10 +163,6 @@ def encode_metadata(values: Mapping[str, Any], strict: bool = True) -> dict[str,
                 raise TypeError(f"metadata {k!r}: {v!r} is not JSON serialisable") from None
             out[str(k)] = json.dumps(repr(v))
     return out
-
-
-def message_bytes(msg: Mapping[str, Any]) -> bytes:
-    return json.dumps(msg, separators=(",", ":")).encode()
 
 
 def float_list(a: np.ndarray, n: int, what: str) -> list[float]:

@@ -1,19 +1,18 @@
-"""Records a teleoperation session as an MCAP log (JSON messages, zstd chunks) that opens in Foxglove.
+"""Records a teleoperation session as an MCAP log (protobuf messages, zstd chunks) that opens in Foxglove.
 
 Every stream is logged at its native rate: the VR stream and the IK output at 90 Hz, the env state,
-actions and labels at the 30 Hz tick. A message's log_time and publish_time are the session time in
-integer nanoseconds, `int(round(t * 1e9))`, and its `timestamp` field says the same as {sec, nsec}.
-Poses use Foxglove's `foxglove.PoseInFrame` (quaternion x, y, z, w; ours are w, x, y, z), camera
-images `foxglove.CompressedImage` (PNG: lossless), the rest the `dexcopilot.*` schemas below.
-The topic table, units and frames are in docs/session_logs.md; pipeline/data/mcap_convert.py reads
-logs back into LeRobot frames and VR samples.
+actions and labels at the 30 Hz tick. A message's log_time and publish_time are the session's epoch
+(an ISO 8601 UTC instant, `log.epoch` in the metadata) plus the session time, in integer
+nanoseconds, and its `timestamp` field says the same. Poses are Foxglove's `foxglove.PoseInFrame`
+(quaternion x, y, z, w; ours are w, x, y, z), joint states `foxglove.JointStates`, cameras
+`foxglove.CompressedVideo` (H.264) or `foxglove.CompressedImage` (JPEG, PNG), the rest the
+`dexcopilot.*` schemas (pipeline/sessionlog/schemas.py). The topic table, units and frames are in
+docs/session_logs.md; pipeline/data/mcap_convert.py reads logs back into LeRobot frames.
 """
 
 from __future__ import annotations
 
-import base64
-import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -30,40 +29,43 @@ from pipeline.sessionlog.format import (
     CAMERA_PREFIX,
     DEFAULT_CHUNK_BYTES,
     EE_POSE,
-    EVENT_SCHEMA,
     EVENTS,
     HAND_COMMAND,
     HAND_STATE,
-    IMAGE_SCHEMA,
-    JOINT_COMMAND_SCHEMA,
-    JOINT_STATE_SCHEMA,
     LABELS,
-    LABELS_SCHEMA,
     LOG_FORMAT,
     LOG_KEY_PREFIX,
     OBJECT_POSE,
-    POSE_SCHEMA,
-    SCHEMAS,
     SESSION_RECORD,
     SUMMARY_RECORD,
     TACTILE_FORCE,
     TACTILE_RAW,
     TACTILE_SLIP,
-    TENSOR_SCHEMA,
+    UNIX_EPOCH,
     VR_INPUT,
-    VR_INPUT_SCHEMA,
     VR_POSE,
-    VR_STATUS,
-    VR_STATUS_SCHEMA,
     encode_metadata,
+    epoch_ns,
     float_list,
-    message_bytes,
-    png_bytes,
+    joint_states_message,
     pose_message,
     stamp,
     tensor_message,
     time_ns,
 )
+from pipeline.sessionlog.schemas import (
+    ENCODING,
+    EVENT_SCHEMA,
+    JOINT_COMMAND_SCHEMA,
+    JOINT_STATES_SCHEMA,
+    LABELS_SCHEMA,
+    POSE_SCHEMA,
+    TENSOR_SCHEMA,
+    VR_INPUT_SCHEMA,
+    new_message,
+    schema_data,
+)
+from pipeline.sessionlog.video import ImageEncoder, image_encoder
 from pipeline.teleop.messages import VR_RATE_HZ, VRSample
 
 # ---------------------------------------------------------------- the recorder
@@ -75,16 +77,19 @@ class SessionRecorder:
     arm_joints / hand_joints: bare joint names in actuator order (6 / n); fingers: tactile fingertips;
     cameras: the `image_<camera>` keys of the observations (may be empty: no image channels);
     metadata: JSON-able values describing the session (task, operator, seed...), stored in the
-    "session" metadata record with the recorder's own `log.*` keys (format, joints, rates).
-    tick_hz: the rate of `tick` (the env control rate); png_level: zlib level of the camera PNGs;
-    chunk_bytes: uncompressed zstd chunk size (a crash loses at most the unfinished chunk).
+    "session" metadata record with the recorder's own `log.*` keys (format, joints, rates, epoch).
+    tick_hz: the rate of `tick` (the env control rate); image_codec: "h264" (foxglove.CompressedVideo),
+    "jpeg" or "png" (lossless; foxglove.CompressedImage), settings in pipeline/sessionlog/format.py;
+    epoch: the ISO 8601 UTC instant of session time 0 (a fixed one makes two runs give the same bytes;
+    the default, the Unix epoch, makes log time = session time); chunk_bytes: uncompressed zstd chunk
+    size (a crash loses at most the unfinished chunk).
     Times passed to the methods are session seconds, >= 0, non-decreasing per method.
     """
 
     def __init__(
         self, path: Path, *, arm_joints: Sequence[str], hand_joints: Sequence[str], fingers: Sequence[str],
-        cameras: Sequence[str], metadata: dict[str, Any], tick_hz: float = 30.0, png_level: int = 1,
-        chunk_bytes: int = DEFAULT_CHUNK_BYTES,
+        cameras: Sequence[str], metadata: dict[str, Any], tick_hz: float = 30.0, image_codec: str = "h264",
+        epoch: str = UNIX_EPOCH, chunk_bytes: int = DEFAULT_CHUNK_BYTES,
     ) -> None:  # fmt: skip
         clash = sorted(k for k in metadata if str(k).startswith(LOG_KEY_PREFIX))
         if clash:
@@ -92,13 +97,14 @@ class SessionRecorder:
         self.path = Path(path)
         self.arm_joints, self.hand_joints = list(arm_joints), list(hand_joints)
         self.fingers, self.cameras = list(fingers), list(cameras)
+        self.epoch_ns = epoch_ns(epoch)
+        self.image_encoders: dict[str, ImageEncoder] = {cam: image_encoder(image_codec) for cam in self.cameras}
         own = {
             "log.format": LOG_FORMAT, "log.arm_joints": self.arm_joints, "log.hand_joints": self.hand_joints,
             "log.fingers": self.fingers, "log.cameras": self.cameras, "log.vr_rate_hz": VR_RATE_HZ,
-            "log.tick_hz": tick_hz,
+            "log.tick_hz": tick_hz, "log.epoch": epoch, "log.image_codec": image_codec,
         }  # fmt: skip
         session = encode_metadata({**metadata, **own})  # before the file exists: bad metadata leaves nothing behind
-        self.png_level = png_level
         self._last_t: dict[str, int] = {}
         self._counts = {"vr": 0, "stale": 0, "arm": 0, "tick": 0, "event": 0}
         self._first_tick: int | None = None
@@ -108,20 +114,16 @@ class SessionRecorder:
         self._file = open(self.path, "wb")  # closed in close()
         self._writer = Writer(self._file, chunk_size=chunk_bytes, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library=f"dexcopilot-session-log/{LOG_FORMAT}")
-        self._schema_ids = {
-            name: self._writer.register_schema(name, "jsonschema", json.dumps(schema).encode())
-            for name, schema in SCHEMAS.items()
-        }
+        self._schema_ids: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self._seq: dict[str, int] = {}
         vr, tick = VR_RATE_HZ, tick_hz
         self._channel(VR_POSE, POSE_SCHEMA, vr, frame_id="vr", unit="m")
         self._channel(VR_INPUT, VR_INPUT_SCHEMA, vr, unit="s (t_sender), rad (hand)")
-        self._channel(VR_STATUS, VR_STATUS_SCHEMA, vr)
         self._channel(ARM_COMMAND, JOINT_COMMAND_SCHEMA, vr, unit="rad")
         self._channel(ARM_TARGET_POSE, POSE_SCHEMA, vr, frame_id="world", unit="m")
-        self._channel(ARM_STATE, JOINT_STATE_SCHEMA, tick, unit="rad")
-        self._channel(HAND_STATE, JOINT_STATE_SCHEMA, tick, unit="rad, N m")
+        self._channel(ARM_STATE, JOINT_STATES_SCHEMA, tick, unit="rad")
+        self._channel(HAND_STATE, JOINT_STATES_SCHEMA, tick, unit="rad, N m")
         self._channel(HAND_COMMAND, JOINT_COMMAND_SCHEMA, tick, unit="rad")
         self._channel(ARM_ACTION, JOINT_COMMAND_SCHEMA, tick, unit="rad")
         self._channel(EE_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
@@ -129,8 +131,8 @@ class SessionRecorder:
         self._channel(TACTILE_RAW, TENSOR_SCHEMA, tick, unit="N", axes="finger,row,col,component")
         self._channel(TACTILE_FORCE, TENSOR_SCHEMA, tick, unit="N", axes="finger,axis")
         self._channel(TACTILE_SLIP, TENSOR_SCHEMA, tick, unit="m/s", axes="finger")
-        for cam in self.cameras:
-            self._channel(CAMERA_PREFIX + cam, IMAGE_SCHEMA, tick, frame_id=cam, unit="rgb")
+        for cam, enc in self.image_encoders.items():
+            self._channel(CAMERA_PREFIX + cam, enc.schema, tick, frame_id=cam, unit="rgb", encoder=enc.describe())
         self._channel(LABELS, LABELS_SCHEMA, tick, unit="Source code")
         self._channel(EVENTS, EVENT_SCHEMA, 0.0)
         self._writer.add_metadata(SESSION_RECORD, session)
@@ -140,18 +142,18 @@ class SessionRecorder:
 
     def vr_sample(self, t: float, sample: VRSample | None) -> None:
         """One 90 Hz VR tick: the sample on /vr/pose and /vr/input, or (None: the watchdog found no fresh
-        sample) only a stale marker; /vr/status gets one message per tick either way."""
+        sample) a /vr/input message with stale set and nothing else: /vr/input has one message per tick."""
         ns = self._time("vr", t)
-        msgs = [(VR_STATUS, {"timestamp": stamp(ns), "stale": sample is None})]
+        msgs = [(VR_INPUT, new_message(VR_INPUT_SCHEMA, timestamp=stamp(ns), stale=True))]
         if sample is not None:
-            hand = None if sample.hand is None else np.asarray(sample.hand, dtype=np.float64).reshape(-1).tolist()
-            msgs += [
+            hand = [] if sample.hand is None else np.asarray(sample.hand, dtype=np.float64).reshape(-1).tolist()
+            msgs = [
                 (VR_POSE, pose_message(ns, "vr", sample.pose)),
-                (VR_INPUT, {
-                    "timestamp": stamp(ns), "seq": int(sample.seq), "t_sender": float(sample.t),
-                    "engage": bool(sample.buttons.engage), "release": bool(sample.buttons.release),
-                    "handback": bool(sample.buttons.handback), "hand": hand,
-                }),
+                (VR_INPUT, new_message(
+                    VR_INPUT_SCHEMA, timestamp=stamp(ns), seq=int(sample.seq), t_sender=float(sample.t),
+                    engage=bool(sample.buttons.engage), release=bool(sample.buttons.release),
+                    handback=bool(sample.buttons.handback), hand=hand,
+                )),
             ]  # fmt: skip
         self._write("vr", ns, msgs)
         self._counts["stale"] += sample is None
@@ -161,7 +163,8 @@ class SessionRecorder:
         mapped hand target in the world (m), None when there is none (then nothing on /arm/target_pose)."""
         ns = self._time("arm", t)
         position = float_list(q, len(self.arm_joints), "arm_command q")
-        command = {"timestamp": stamp(ns), "name": self.arm_joints, "position": position, "engaged": bool(engaged)}
+        command = new_message(JOINT_COMMAND_SCHEMA, timestamp=stamp(ns), name=self.arm_joints, position=position,
+                              engaged=bool(engaged))  # fmt: skip
         msgs = [(ARM_COMMAND, command)]
         if target_pose is not None:
             msgs.append((ARM_TARGET_POSE, pose_message(ns, "world", target_pose)))
@@ -175,8 +178,8 @@ class SessionRecorder:
         object_pose, tactile_raw/force/slip, image_<camera>), the arm (6,) and hand (n,) joint targets
         issued at this tick (rad), and who produced them (`Source` codes; intervention: operator took over)."""
         ns = self._time("tick", t)
-        labels = {"arm_source": int(Source.parse(arm_source)), "hand_source": int(Source.parse(hand_source)),
-                  "intervention": bool(intervention)}  # fmt: skip
+        labels = new_message(LABELS_SCHEMA, timestamp=stamp(ns), arm_source=int(Source.parse(arm_source)),
+                             hand_source=int(Source.parse(hand_source)), intervention=bool(intervention))  # fmt: skip
         n_arm, n_hand, ts = len(self.arm_joints), len(self.hand_joints), stamp(ns)
         raw = np.asarray(obs["tactile_raw"])
         if raw.ndim != 4 or raw.shape[0] != len(self.fingers):
@@ -186,25 +189,25 @@ class SessionRecorder:
             raise ValueError(f"tick at t={t}: obs has no {missing} (recording cameras {self.cameras}: render them)")
         arm, hand = self.arm_joints, self.hand_joints
         msgs = [
-            (ARM_STATE, {
-                "timestamp": ts, "name": arm, "position": float_list(obs["arm_qpos"], n_arm, "arm_qpos"), "effort": [],
-            }),
-            (HAND_STATE, {
-                "timestamp": ts, "name": hand, "position": float_list(obs["hand_qpos"], n_hand, "hand_qpos"),
-                "effort": float_list(obs["hand_effort"], n_hand, "hand_effort"),
-            }),
-            (HAND_COMMAND, {"timestamp": ts, "name": hand, "position": float_list(action_hand, n_hand, "action_hand")}),
-            (ARM_ACTION, {"timestamp": ts, "name": arm, "position": float_list(action_arm, n_arm, "action_arm")}),
+            (ARM_STATE, joint_states_message(ns, arm, float_list(obs["arm_qpos"], n_arm, "arm_qpos"), None)),
+            (HAND_STATE, joint_states_message(ns, hand, float_list(obs["hand_qpos"], n_hand, "hand_qpos"),
+                                              float_list(obs["hand_effort"], n_hand, "hand_effort"))),
+            (HAND_COMMAND, new_message(JOINT_COMMAND_SCHEMA, timestamp=ts, name=hand,
+                                       position=float_list(action_hand, n_hand, "action_hand"))),
+            (ARM_ACTION, new_message(JOINT_COMMAND_SCHEMA, timestamp=ts, name=arm,
+                                     position=float_list(action_arm, n_arm, "action_arm"))),
             (EE_POSE, pose_message(ns, "world", obs["ee_pose"])),
             (OBJECT_POSE, pose_message(ns, "world", obs["object_pose"])),
             (TACTILE_RAW, tensor_message(ns, raw)),
             (TACTILE_FORCE, tensor_message(ns, obs["tactile_force"])),
             (TACTILE_SLIP, tensor_message(ns, obs["tactile_slip"])),
         ]  # fmt: skip
-        for cam in self.cameras:
-            data = base64.b64encode(png_bytes(obs[f"image_{cam}"], self.png_level)).decode()
-            msgs.append((CAMERA_PREFIX + cam, {"timestamp": ts, "frame_id": cam, "format": "png", "data": data}))
-        msgs.append((LABELS, {"timestamp": ts, **labels}))  # last: a tick is complete once its labels are in
+        # an H.264 stream has state: every image is checked before any encoder takes its frame
+        images = {cam: enc.check(obs[f"image_{cam}"]) for cam, enc in self.image_encoders.items()}
+        for cam, enc in self.image_encoders.items():
+            data = enc.encode(images[cam])
+            msgs.append((CAMERA_PREFIX + cam, new_message(enc.schema, timestamp=ts, frame_id=cam, format=enc.format, data=data)))
+        msgs.append((LABELS, labels))  # last: a tick is complete once its labels are in
         self._write("tick", ns, msgs)
         self._first_tick = ns if self._first_tick is None else self._first_tick
         self._last_tick = ns
@@ -214,7 +217,7 @@ class SessionRecorder:
         if name not in ("takeover", "handback"):
             raise ValueError(f"unknown session event {name!r}; known: takeover, handback")
         ns = self._time("event", t)
-        self._write("event", ns, [(EVENTS, {"timestamp": stamp(ns), "event": name})])
+        self._write("event", ns, [(EVENTS, new_message(EVENT_SCHEMA, timestamp=stamp(ns), event=name))])
 
     # ------------------------------------------------------------ closing
 
@@ -250,25 +253,28 @@ class SessionRecorder:
     # ------------------------------------------------------------ internals
 
     def _channel(self, topic: str, schema: str, rate_hz: float, **meta: str) -> None:
+        if schema not in self._schema_ids:  # registered when first used: a log holds only the schemas it needs
+            self._schema_ids[schema] = self._writer.register_schema(schema, ENCODING, schema_data()[schema])
         info = {"rate_hz": repr(float(rate_hz)), **meta}
-        self._channels[topic] = self._writer.register_channel(topic, "json", self._schema_ids[schema], info)
+        self._channels[topic] = self._writer.register_channel(topic, ENCODING, self._schema_ids[schema], info)
         self._seq[topic] = 0
 
     def _time(self, stream: str, t: float) -> int:
+        """Session time `t` -> the log's clock: epoch + session time, integer ns."""
         if self._closed:
             raise ValueError(f"{self.path}: the session log is closed")
-        ns = time_ns(t)
+        ns = self.epoch_ns + time_ns(t)
         if ns < self._last_t.get(stream, 0):
-            raise ValueError(f"{stream} time went back to {t} s (last {self._last_t[stream] / 1e9} s)")
+            raise ValueError(f"{stream} time went back to {t} s (last {(self._last_t[stream] - self.epoch_ns) / 1e9} s)")
         return ns
 
-    def _write(self, stream: str, ns: int, msgs: list[tuple[str, dict[str, Any]]]) -> None:
+    def _write(self, stream: str, ns: int, msgs: list[tuple[str, Any]]) -> None:
         for topic, msg in msgs:
-            self._put(topic, ns, msg)
+            self._put(topic, ns, msg.SerializeToString())
         self._last_t[stream] = ns
         self._counts[stream] += 1
 
-    def _put(self, topic: str, ns: int, msg: Mapping[str, Any]) -> None:
+    def _put(self, topic: str, ns: int, data: bytes) -> None:
         seq = self._seq[topic]
         self._seq[topic] = seq + 1
-        self._writer.add_message(self._channels[topic], log_time=ns, data=message_bytes(msg), publish_time=ns, sequence=seq)
+        self._writer.add_message(self._channels[topic], log_time=ns, data=data, publish_time=ns, sequence=seq)

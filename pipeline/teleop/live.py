@@ -98,12 +98,15 @@ def _session(args: argparse.Namespace, stack: ExitStack) -> tuple:
         hand = HandCopilot(env.hand, make_hand_policy("force_adaptive", hand=env.hand, dt=env.dt), ProximityTrigger(env.hand, env.dt))
     recorder = None
     if args.log is not None:
+        from pipeline.sessionlog.format import utc_now
         from pipeline.sessionlog.recorder import SessionRecorder
 
         cams = tuple(c for c in env.sim.cameras if f"image_{c}" in obs)
         meta = {"object": obj, "seed": seed, "variant": "full" if args.full else "shared", "source": "replay" if args.replay else "live udp"}
+        # a live session's log time is the wall clock: its epoch is when the session started
         recorder = stack.enter_context(SessionRecorder(args.log, arm_joints=UR.JOINTS, hand_joints=[a.joint for a in env.hand.actuators],
-                                                       fingers=env.hand.finger_names, cameras=cams, metadata=meta))  # fmt: skip
+                                                       fingers=env.hand.finger_names, cameras=cams, metadata=meta,
+                                                       epoch=utc_now()))  # fmt: skip
     if args.replay is None:
         print(f"listening on udp://{operator.address[0]}:{operator.address[1]} for {args.seconds:.0f} s (object: {obj})", flush=True)
     ik = ArmIK(params.sim.hand, 1.0 / operator.rate_hz)

@@ -1,4 +1,5 @@
-"""Session log -> 30 Hz frames: exact in "previous" mode, never from the future, causal interpolation, errors."""
+"""Session log -> 30 Hz frames: exact in "previous" mode (images within the PSNR bound), never from the
+future, causal interpolation, truncation, epoch, determinism, errors."""
 
 from __future__ import annotations
 
@@ -8,18 +9,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.data.mcap_convert import session_frames
+from pipeline.data.episodes import EpisodeMeta, EpisodeStore
+from pipeline.data.mcap_convert import check_roundtrip, session_frames
 from pipeline.data.schema import DatasetSchema, Source, arm_hand_schema
 from pipeline.errors import DatasetError
-from pipeline.sessionlog.reader import main, read_vr_samples, session_metadata
+from pipeline.sessionlog.format import IMAGE_PSNR_BOUND_DB, epoch_ns
+from pipeline.sessionlog.reader import load_log, main, read_vr_samples, session_metadata
 from pipeline.sessionlog.recorder import SessionRecorder
+from pipeline.sessionlog.video import psnr
 from pipeline.teleop.messages import Buttons, VRSample
 
 ARM = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 HAND = tuple(f"j{i}" for i in range(12))
 FINGERS = ("thumb", "index", "middle", "ring", "little")
-HW = (12, 16)
+HW = (48, 64)
 SUB = 3  # 90 Hz VR sub-ticks per 30 Hz tick
+EPOCH = "2025-11-01T00:00:00Z"
 
 
 @dataclass
@@ -35,7 +40,23 @@ class Session:
     vr: list[tuple[float, VRSample | None]] = field(default_factory=list)
 
 
-def obs_at(gen: np.random.Generator, cameras: tuple[str, ...]) -> dict[str, np.ndarray]:
+def render_like(gen: np.random.Generator, k: int) -> np.ndarray:
+    """(H, W, 3) uint8 like a render: a shaded floor, a red block with anti-aliased edges moving a pixel a
+    tick, faint noise (random pixels are no camera's images, and no video codec keeps them)."""
+    h, w = HW
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
+    floor = np.stack([60 + 2 * yy, 90 + yy + xx, 120 + 1.5 * xx], axis=-1)
+    x0 = 2 + k % (w - 12)
+
+    def inside(a: np.ndarray, lo: float, hi: float) -> np.ndarray:  # 1 inside, 0 outside, a 2-pixel ramp
+        return np.clip(np.minimum(a - lo, hi - a) / 2 + 0.5, 0, 1)
+
+    block = (inside(yy, 10, 30) * inside(xx, x0, x0 + 10))[..., None]
+    img = floor * (1 - block) + np.array([200.0, 40.0, 30.0]) * block + gen.normal(0, 1.0, floor.shape)
+    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+
+def obs_at(gen: np.random.Generator, cameras: tuple[str, ...], k: int = 0) -> dict[str, np.ndarray]:
     """A synthetic arm-mode env observation (dtypes as DexEnv's)."""
     f32 = np.float32
     obs = {
@@ -46,8 +67,10 @@ def obs_at(gen: np.random.Generator, cameras: tuple[str, ...]) -> dict[str, np.n
         "tactile_force": gen.normal(size=(5, 3)).astype(f32),
         "tactile_slip": gen.random(5).astype(f32),
     }  # fmt: skip
+    obs["tactile_raw"][1:3] = 0.0  # fingers off contact, as most are most of the time
+    obs["tactile_raw"][0, 0, 0] = (-0.0, 0.0, -0.0)  # a negative zero must come back as one
     for cam in cameras:
-        obs[f"image_{cam}"] = gen.integers(0, 256, (*HW, 3), dtype=np.uint8)
+        obs[f"image_{cam}"] = render_like(gen, k)
     return obs
 
 
@@ -57,7 +80,7 @@ def record(path: Path, cameras: tuple[str, ...] = (), n_ticks: int = 20, seed: i
     gen = np.random.default_rng(seed)
     s = Session(cameras)
     with SessionRecorder(path, arm_joints=ARM, hand_joints=HAND, fingers=FINGERS, cameras=cameras,
-                         metadata={"task": "pick", "seed": seed}, **kw) as rec:  # fmt: skip
+                         metadata={"task": "pick", "seed": seed}, epoch=EPOCH, **kw) as rec:  # type: ignore[arg-type]
         t = 0.0
         for k in range(n_ticks):
             for j in range(SUB):
@@ -70,7 +93,7 @@ def record(path: Path, cameras: tuple[str, ...] = (), n_ticks: int = 20, seed: i
                 rec.vr_sample(ts, sample)
                 rec.arm_command(ts, gen.normal(size=6), None if stale else gen.normal(size=7), k > 2)
                 s.vr.append((ts, sample))
-            obs = obs_at(gen, cameras)
+            obs = obs_at(gen, cameras, k)
             arm, hand = gen.normal(size=6), gen.normal(size=12)
             labels = (int(Source.OPERATOR), int(Source.COPILOT if k < 10 else Source.OPERATOR), k >= 10)
             rec.tick(t, obs, arm, hand, *labels)
@@ -106,15 +129,30 @@ def schema_for(cameras: tuple[str, ...]) -> DatasetSchema:
     return arm_hand_schema(ARM, HAND, FINGERS, cameras, HW)
 
 
-@pytest.mark.parametrize("cameras", [(), ("scene", "wrist")])
-def test_previous_gives_exactly_the_tick_frames(tmp_path: Path, cameras: tuple[str, ...]) -> None:
-    s = record(tmp_path / "s.mcap", cameras)
+def assert_frames_match(frames: dict[str, np.ndarray], want: dict[str, np.ndarray], lossless: bool = False) -> list[float]:
+    """Every non-image feature bit for bit; every image within the PSNR bound (exact if `lossless`).
+    Returns the images' PSNRs."""
+    assert set(frames) == set(want)
+    psnrs = []
+    for key, value in want.items():
+        got = frames[key]
+        assert got.dtype == value.dtype and got.shape == value.shape, key
+        if key.startswith("observation.images.") and not lossless:
+            psnrs += [psnr(a, b) for a, b in zip(got, value, strict=True)]
+            assert min(psnrs) >= IMAGE_PSNR_BOUND_DB, (key, min(psnrs))
+        else:
+            assert got.tobytes() == value.tobytes(), key  # bit-exact, -0.0 and NaN included
+    return psnrs
+
+
+@pytest.mark.parametrize(("cameras", "codec"), [((), "h264"), (("scene", "wrist"), "h264"), (("wrist",), "png"), (("wrist",), "jpeg")])
+def test_previous_gives_exactly_the_tick_frames(tmp_path: Path, cameras: tuple[str, ...], codec: str) -> None:
+    s = record(tmp_path / "s.mcap", cameras, image_codec=codec)
     schema = schema_for(cameras)
     frames, meta = session_frames(tmp_path / "s.mcap", schema, sync="previous")
-    want = expected_frames(s)
     assert set(frames) == set(schema.keys)
-    for key in schema.keys:
-        assert frames[key].dtype == want[key].dtype and np.array_equal(frames[key], want[key]), key
+    psnrs = assert_frames_match(frames, expected_frames(s), lossless=codec == "png")
+    assert not cameras or codec == "png" or 0 < len(psnrs) and max(psnrs) < 100  # lossy, yet within the bound
     schema.check_frames(frames, "converted")
     assert meta["n_frames"] == len(s.tick_t) and meta["sync"] == "previous" and not meta["truncated"]
     assert np.allclose(meta["frame_times_s"], s.tick_t, atol=1e-9)
@@ -261,23 +299,75 @@ def test_frames_start_at_the_first_tick(tmp_path: Path) -> None:
     assert meta["n_frames"] == 1 and meta["start_s"] == 0.5 and frames["action"].shape == (1, 18)
 
 
-def test_truncated_log_converts_up_to_its_last_whole_chunk(tmp_path: Path) -> None:
+@pytest.mark.parametrize("cameras", [(), ("wrist",)])
+def test_truncated_log_converts_up_to_its_last_whole_chunk(tmp_path: Path, cameras: tuple[str, ...]) -> None:
     path = tmp_path / "s.mcap"
-    s = record(path, n_ticks=30, chunk_bytes=32 * 1024)
+    s = record(path, cameras, n_ticks=30, chunk_bytes=8 * 1024)
     data = path.read_bytes()
     path.write_bytes(data[: len(data) * 2 // 3])  # a crash: no summary, footer or last chunks
-    frames, meta = session_frames(path, schema_for(()))
+    frames, meta = session_frames(path, schema_for(cameras))
     n = meta["n_frames"]
     assert meta["truncated"] and 0 < n < len(s.tick_t) and meta["summary"] == {}
     assert session_metadata(path) == {"session": meta["session"], "summary": {}}
     assert 0 < len(read_vr_samples(path)) < len(s.vr)
     want = expected_frames(s)
-    assert all(np.array_equal(frames[k], want[k][:n]) for k in frames)
+    assert_frames_match(frames, {k: v[:n] for k, v in want.items()})  # the video decodes up to the cut
+
+
+def test_log_time_is_the_epoch_plus_session_time(tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+
+    s = record(tmp_path / "s.mcap", n_ticks=4)
+    with open(tmp_path / "s.mcap", "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None and summary.statistics is not None
+    assert summary.statistics.message_start_time == epoch_ns(EPOCH) == 1_761_955_200 * 10**9  # Foxglove opens it on 2025-11-01
+    log = load_log(tmp_path / "s.mcap")
+    assert np.array_equal(log.streams["/labels"].times, [round(t * 1e9) for t in s.tick_t])  # the reader gives session time
+    assert session_metadata(tmp_path / "s.mcap")["session"]["log.epoch"] == EPOCH
+
+
+def test_the_same_session_gives_the_same_bytes(tmp_path: Path) -> None:
+    record(tmp_path / "a.mcap", ("scene", "wrist"), n_ticks=12)
+    record(tmp_path / "b.mcap", ("scene", "wrist"), n_ticks=12)
+    assert (tmp_path / "a.mcap").read_bytes() == (tmp_path / "b.mcap").read_bytes()
+
+
+def test_a_log_of_another_format_is_refused_by_name(tmp_path: Path) -> None:
+    from mcap.writer import Writer
+
+    old = tmp_path / "old.mcap"
+    with open(old, "wb") as f:
+        w = Writer(f)
+        w.start()
+        w.add_metadata("session", {"log.format": "2", "task": '"pick"'})
+        w.finish()
+    with pytest.raises(DatasetError, match=r"old\.mcap: session log format 2, but this reader reads format 3"):
+        session_frames(old, schema_for(()))
+    with pytest.raises(DatasetError, match="format 2"):
+        read_vr_samples(old)
+    assert session_metadata(old)["session"]["task"] == "pick"  # metadata of any format still reads
+    assert main([str(old)]) == 0  # and so does the summary
+
+
+def test_check_roundtrip_holds_images_to_the_psnr_bound(tmp_path: Path) -> None:
+    schema = schema_for(("wrist",))
+    s = record(tmp_path / "s.mcap", ("wrist",), n_ticks=6)
+    store = EpisodeStore(tmp_path / "staging", schema)
+    store.put(EpisodeMeta(index=0, source="teleop", task="pick", object_name="x", seed=0, success=True), expected_frames(s))
+    out = check_roundtrip(store, lambda i: tmp_path / "s.mcap", schema, 30.0)
+    assert out["identical"] == out["checked"] == 1 and IMAGE_PSNR_BOUND_DB <= out["image_psnr_min_db"] < 100
+    bad = expected_frames(s)
+    bad["observation.images.wrist"] = 255 - bad["observation.images.wrist"]  # not what was recorded
+    store.put(EpisodeMeta(index=0, source="teleop", task="pick", object_name="x", seed=0, success=True), bad, overwrite=True)
+    with pytest.raises(DatasetError, match=rf"episodes \[0\].*within {IMAGE_PSNR_BOUND_DB} dB"):
+        check_roundtrip(store, lambda i: tmp_path / "s.mcap", schema, 30.0)
 
 
 def test_cli_info(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     record(tmp_path / "s.mcap", ("wrist",), n_ticks=4)
     assert main([str(tmp_path / "s.mcap")]) == 0
     out = capsys.readouterr().out
-    assert "/camera/wrist" in out and "foxglove.CompressedImage" in out and "metadata 'summary'" in out
+    assert "/camera/wrist" in out and "foxglove.CompressedVideo" in out and "metadata 'summary'" in out
+    assert "format 3" in out and "container" in out
     assert main([str(tmp_path / "missing.mcap")]) == 1

@@ -76,4 +76,5 @@ def test_sigterm_mid_session_keeps_everything_recorded(project):
     assert "KeyboardInterrupt" in meta["summary"]["log.error"]  # closed with a summary saying why
     schema = arm_hand_schema_for(hand_spec("xhand"), (), (96, 128))
     frames, info = session_frames(log, schema)
-    assert not info["truncated"] and len(frames["action"]) >= 45  # ~2 s at 30 Hz were recorded and kept
+    ticks = meta["summary"]["log.n_ticks"]  # what the loop recorded before the signal (~60 in 2 s at 30 Hz, fewer on a loaded machine)
+    assert not info["truncated"] and ticks >= 10 and len(frames["action"]) == ticks  # every recorded tick kept

@@ -1,18 +1,21 @@
-"""Session logs: MCAP with Foxglove schemas, quaternion order, exact VR round trip, replay, metadata, misuse."""
+"""Session logs: MCAP with Foxglove's protobuf schemas, quaternion order, exact VR round trip, replay,
+metadata, misuse, and every message valid against the schema the log carries."""
 
 from __future__ import annotations
 
-import json
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from google.protobuf import descriptor_pb2
 from mcap.reader import make_reader
 
-from pipeline.sessionlog.format import pose_from_message, pose_message
+from pipeline.sessionlog.format import epoch_ns, pose_from_message, pose_message
 from pipeline.sessionlog.reader import read_vr_samples, session_metadata
 from pipeline.sessionlog.recorder import SessionRecorder
 from pipeline.sessionlog.replay import ReplayInput
+from pipeline.sessionlog.schemas import message_class
 from pipeline.teleop.messages import VR_RATE_HZ, Buttons, VRSample
 
 ARM = tuple(f"a{i}" for i in range(6))
@@ -48,9 +51,12 @@ def samples(n: int, stale_every: int = 4) -> list[VRSample | None]:
     return out
 
 
+EPOCH = "2025-11-01T00:00:00Z"
+
+
 def record(path: Path, vr: list[VRSample | None], cameras: tuple[str, ...] = ("wrist",)) -> None:
     meta = {"task": "pick", "operator": {"name": "sim", "gain": np.float32(0.5)}}
-    kw = dict(arm_joints=ARM, hand_joints=HAND, fingers=FINGERS, cameras=cameras, metadata=meta)
+    kw = dict(arm_joints=ARM, hand_joints=HAND, fingers=FINGERS, cameras=cameras, metadata=meta, epoch=EPOCH)
     with SessionRecorder(path, **kw) as rec:  # type: ignore[arg-type]
         for i, s in enumerate(vr):
             t = i / VR_RATE_HZ
@@ -71,30 +77,48 @@ def test_log_opens_in_mcap_reader_with_foxglove_schemas(tmp_path: Path) -> None:
         topics = {ch.topic: summary.schemas[ch.schema_id] for ch in summary.channels.values()}
         assert topics["/vr/pose"].name == "foxglove.PoseInFrame" and topics["/ee/pose"].name == "foxglove.PoseInFrame"
         assert topics["/arm/target_pose"].name == topics["/object/pose"].name == "foxglove.PoseInFrame"
-        assert topics["/camera/wrist"].name == "foxglove.CompressedImage"
+        assert topics["/camera/wrist"].name == "foxglove.CompressedVideo"
+        assert topics["/arm/joint_states"].name == topics["/hand/joint_states"].name == "foxglove.JointStates"
         assert topics["/tactile/raw"].name == "dexcopilot.Tensor" and topics["/labels"].name == "dexcopilot.Labels"
-        assert all(sc.encoding == "jsonschema" and json.loads(sc.data)["title"] == sc.name for sc in topics.values())
-        assert all(ch.message_encoding == "json" for ch in summary.channels.values())
+        for sc in topics.values():  # each schema record is a FileDescriptorSet that defines the message it names
+            files = descriptor_pb2.FileDescriptorSet.FromString(sc.data).file
+            assert sc.encoding == "protobuf" and any(f"{f.package}.{m.name}" == sc.name for f in files for m in f.message_type)
+        assert all(ch.message_encoding == "protobuf" for ch in summary.channels.values())
         assert {ci.compression for ci in summary.chunk_indexes} == {"zstd"}
         counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
-        assert counts["/vr/status"] == 12 and counts["/vr/pose"] == 9 and counts["/labels"] == 4
+        assert counts["/vr/input"] == 12 and counts["/vr/pose"] == 9 and counts["/labels"] == 4  # input: every VR tick
         assert counts["/arm/command"] == 12 and counts["/arm/target_pose"] == 9 and "/camera/top" not in topics
-        for _, ch, msg in reader.iter_messages(topics=["/vr/pose", "/camera/wrist", "/labels"]):
-            body = json.loads(msg.data)
-            assert msg.log_time == msg.publish_time == body["timestamp"]["sec"] * 10**9 + body["timestamp"]["nsec"]
+        for sc, ch, msg in reader.iter_messages(topics=["/vr/pose", "/camera/wrist", "/labels"]):
+            body = message_class(sc.name, sc.data).FromString(msg.data)
+            assert msg.log_time == msg.publish_time == body.timestamp.seconds * 10**9 + body.timestamp.nanos
+            assert msg.log_time >= epoch_ns(EPOCH)  # the epoch plus session time
             if ch.topic == "/camera/wrist":
-                assert body["format"] == "png" and body["frame_id"] == "wrist"
+                assert body.format == "h264" and body.frame_id == "wrist" and body.data[:4] == b"\x00\x00\x00\x01"  # Annex B
             if ch.topic == "/vr/pose":
-                assert body["frame_id"] == "vr" and set(body["pose"]["orientation"]) == {"x", "y", "z", "w"}
+                assert body.frame_id == "vr" and body.pose.orientation.w != 0
 
 
 def test_quaternion_order_round_trips_through_foxglove_xyzw() -> None:
     pose = np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3, 0.4])  # ours: x, y, z, qw, qx, qy, qz
     msg = pose_message(1_500_000_000, "world", pose)
-    assert msg["pose"]["orientation"] == {"x": 0.2, "y": 0.3, "z": 0.4, "w": 0.1}
-    assert msg["pose"]["position"] == {"x": 1.0, "y": 2.0, "z": 3.0}
-    assert msg["timestamp"] == {"sec": 1, "nsec": 500_000_000} and msg["frame_id"] == "world"
-    assert np.array_equal(pose_from_message(json.loads(json.dumps(msg))), pose)
+    o, p = msg.pose.orientation, msg.pose.position
+    assert (o.x, o.y, o.z, o.w) == (0.2, 0.3, 0.4, 0.1) and (p.x, p.y, p.z) == (1.0, 2.0, 3.0)
+    assert (msg.timestamp.seconds, msg.timestamp.nanos) == (1, 500_000_000) and msg.frame_id == "world"
+    assert np.array_equal(pose_from_message(type(msg).FromString(msg.SerializeToString())), pose)
+
+
+def test_poses_encode_as_foxglove_sdk_does_and_keep_negative_zero() -> None:
+    messages = pytest.importorskip("foxglove.messages")
+    pose = np.array([1.0, -2.5, 3.0, 0.9, 0.1, -0.2, 0.3])
+    ours = pose_message(1_761_955_200_123_456_789, "world", pose).SerializeToString()
+    sdk = messages.PoseInFrame(
+        timestamp=messages.Timestamp(1_761_955_200, 123_456_789), frame_id="world",
+        pose=messages.Pose(position=messages.Vector3(x=1.0, y=-2.5, z=3.0), orientation=messages.Quaternion(x=0.1, y=-0.2, z=0.3, w=0.9)),
+    ).encode()  # fmt: skip
+    assert ours == sdk  # the same bytes as the official SDK
+    signed = pose_message(0, "world", np.array([-0.0, 0.0, 1.0, 1.0, -0.0, 0.0, 0.0]))
+    back = pose_from_message(type(signed).FromString(signed.SerializeToString()))
+    assert [math.copysign(1, v) for v in back[[0, 4]]] == [-1, -1]  # the SDK's encode() would drop these
 
 
 def test_vr_samples_come_back_exactly_in_order(tmp_path: Path) -> None:
@@ -139,6 +163,7 @@ def test_metadata_records(tmp_path: Path) -> None:
     meta = session_metadata(path)
     assert meta["session"]["task"] == "pick" and meta["session"]["operator"] == {"gain": 0.5, "name": "sim"}
     assert meta["session"]["log.cameras"] == ["wrist"] and meta["session"]["log.vr_rate_hz"] == VR_RATE_HZ
+    assert meta["session"]["log.format"] == 3 and meta["session"]["log.epoch"] == EPOCH and meta["session"]["log.image_codec"] == "h264"
     s = meta["summary"]
     assert s["success"] is True and s["anchors"] == 2 and s["weird"].startswith("<object object")
     assert (s["log.n_ticks"], s["log.n_vr_ticks"], s["log.n_stale"]) == (3, 9, 2)
@@ -159,6 +184,11 @@ def test_misuse_is_refused(tmp_path: Path) -> None:
     kw = dict(arm_joints=ARM, hand_joints=HAND, fingers=FINGERS, cameras=("wrist",))
     with pytest.raises(ValueError, match="'log.' prefix"):
         SessionRecorder(tmp_path / "a.mcap", metadata={"log.format": 2}, **kw)
+    with pytest.raises(ValueError, match="unknown image codec 'gif'"):
+        SessionRecorder(tmp_path / "a.mcap", metadata={}, image_codec="gif", **kw)
+    with pytest.raises(ValueError, match="log epoch '2025-11-01 09:00'.*ISO 8601 UTC"):
+        SessionRecorder(tmp_path / "a.mcap", metadata={}, epoch="2025-11-01 09:00", **kw)
+    assert not (tmp_path / "a.mcap").exists()
     with pytest.raises(TypeError, match="not JSON serialisable"):
         SessionRecorder(tmp_path / "b.mcap", metadata={"when": object()}, **kw)
     assert not (tmp_path / "b.mcap").exists()
@@ -167,6 +197,8 @@ def test_misuse_is_refused(tmp_path: Path) -> None:
             rec.tick(0.0, obs(0.0), np.zeros(6), np.zeros(12), 4, 3, False)  # rendering was off
         with pytest.raises(ValueError, match="expected 6 values"):
             rec.arm_command(0.0, np.zeros(7), None, False)
+        with pytest.raises(ValueError, match=r"expected \(H, W, 3\) RGB"):
+            rec.tick(0.0, obs(0.0) | {"image_wrist": np.zeros((8, 10), np.uint8)}, np.zeros(6), np.zeros(12), 4, 3, False)
         rec.vr_sample(1.0, None)
         with pytest.raises(ValueError, match="went back"):
             rec.vr_sample(0.5, None)
@@ -176,24 +208,44 @@ def test_misuse_is_refused(tmp_path: Path) -> None:
         summary = make_reader(f).get_summary()
     assert summary is not None and summary.statistics is not None
     counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
-    assert counts.get("/arm/joint_states", 0) == 0 and counts.get("/arm/command", 0) == 0 and counts["/vr/status"] == 1
+    assert counts.get("/arm/joint_states", 0) == 0 and counts.get("/arm/command", 0) == 0 and counts["/vr/input"] == 1
     assert session_metadata(tmp_path / "c.mcap")["summary"]["log.n_ticks"] == 0
 
 
+# fields every message of a schema must carry (proto3 has no `required`): message fields set, lists non-empty
+REQUIRED = {
+    "foxglove.PoseInFrame": ("timestamp", "pose", "frame_id"), "foxglove.JointStates": ("timestamp", "joints"),
+    "foxglove.CompressedVideo": ("timestamp", "frame_id", "data", "format"), "dexcopilot.VRInput": ("timestamp",),
+    "dexcopilot.JointCommand": ("timestamp", "name", "position"),
+    "dexcopilot.Tensor": ("timestamp", "shape", "dtype", "nonzero"), "dexcopilot.Labels": ("timestamp",),
+    "dexcopilot.Event": ("timestamp", "event"),
+}  # fmt: skip
+
+
 def test_every_message_validates_against_its_channel_schema(tmp_path: Path) -> None:
-    jsonschema = pytest.importorskip("jsonschema")  # a transitive dependency, not a declared one
+    """Each message parses with the FileDescriptorSet of its own channel's schema record, has no field
+    that schema does not define, carries its required fields, and re-encodes to the same bytes."""
+    from google.protobuf import unknown_fields
+
     path = tmp_path / "s.mcap"
     record(path, samples(12))
     with open(path, "rb") as f:
         reader = make_reader(f)
-        validators: dict[int, object] = {}
+        seen: set[str] = set()
         n = 0
         for schema, ch, msg in reader.iter_messages():
-            assert schema is not None
-            if ch.id not in validators:
-                spec = json.loads(schema.data)
-                jsonschema.Draft202012Validator.check_schema(spec)
-                validators[ch.id] = jsonschema.Draft202012Validator(spec)
-            validators[ch.id].validate(json.loads(msg.data))  # type: ignore[attr-defined]
+            assert schema is not None and ch.message_encoding == schema.encoding == "protobuf"
+            body = message_class(schema.name, schema.data).FromString(msg.data)
+            assert len(unknown_fields.UnknownFieldSet(body)) == 0, ch.topic
+            for field in REQUIRED[schema.name]:
+                fd = body.DESCRIPTOR.fields_by_name[field]
+                repeated_or_text = fd.is_repeated or not fd.message_type
+                assert len(getattr(body, field)) > 0 if repeated_or_text else body.HasField(field), (ch.topic, field)
+            if schema.name == "foxglove.JointStates":
+                assert all(j.name and j.HasField("position") for j in body.joints), ch.topic
+            assert body.SerializeToString() == msg.data  # nothing lost or reordered in a round trip
+            seen.add(ch.topic)
             n += 1
-    assert n > 90 and len(validators) == 16  # every channel of a session with one camera
+        summary = reader.get_summary()
+    assert summary is not None and n > 80
+    assert seen == {c.topic for c in summary.channels.values()} - {"/events"}  # every channel of a session with one camera

@@ -77,6 +77,26 @@ def test_log_converts_back_to_the_recorded_frames(shared_session, sim):
     assert meta["session"]["variant"] == "shared" and meta["session"]["task"].startswith("pick up the")
 
 
+def test_a_rendered_session_logs_the_same_bytes_twice_and_converts_back(sim, catalog, arm_object, tmp_path):
+    from pipeline.config import TeleopDemoConfig
+    from pipeline.sessionlog.format import IMAGE_PSNR_BOUND_DB
+    from pipeline.sessionlog.video import psnr
+    from pipeline.sim.hand import hand_spec
+
+    spec = default_spec(2, "full", arm_object, 11)
+    logs = [tmp_path / "a.mcap", tmp_path / "b.mcap"]
+    results = [run_pick_place(sim, catalog, spec, LIMITS, 1.0, log_path=log, render=True) for log in logs]
+    assert logs[0].read_bytes() == logs[1].read_bytes()  # the log's clock is the spec's epoch, not the wall clock
+    schema = arm_hand_schema_for(hand_spec(sim.hand), sim.cameras, (sim.image_height, sim.image_width))
+    frames, meta = session_frames(logs[0], schema)
+    assert meta["session"]["log.epoch"] == TeleopDemoConfig().log_epoch and set(frames) == set(results[0].frames)
+    for key, value in results[0].frames.items():
+        if key.startswith("observation.images."):  # the rendered camera frames, through H.264
+            assert min(psnr(a, b) for a, b in zip(frames[key], value, strict=True)) >= IMAGE_PSNR_BOUND_DB, key
+        else:
+            assert frames[key].tobytes() == value.tobytes(), key
+
+
 def test_replay_drives_the_arm_through_the_same_session(shared_session, sim, catalog, arm_object):
     result, log = shared_session
     spec = default_spec(0, "shared", arm_object, 7)
