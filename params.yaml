@@ -99,6 +99,26 @@ lstm_hand_eval:
   splits: [hand_train, unseen]
   workers: 0
 
+hand_vla_eval:            # the evaluation plan of DexGrasp-VLA (docs/hand_vla_eval.md), fixed before any result
+  clutter_trials: [[hand_train, 120], [unseen, 90]]   # paired trials per policy: 2 per hand_train object, 3 per unseen
+  clutter_objects: [3, 6]  # objects per clutter scene, target included
+  occlusion_split: hand_train
+  occlusion_trials: 180    # 3 per hand_train object
+  visible_s: 3.0           # from the pre-grasp, images visible: the policy grasps
+  occluded_s: 10.0         # then every image the policy reads is black
+  lift_m: 0.10             # during the blackout the operator lifts,
+  lift_s: 1.0
+  carry_m: 0.15            # carries sideways,
+  carry_s: 2.0
+  reorient_deg: 45.0       # rotates the hand about its approach axis,
+  reorient_s: 1.5
+  shake_m: 0.015           # shakes it (sinusoid, amplitude and frequency),
+  shake_hz: 3.0
+  shake_s: 2.0
+  load_fraction: 0.5       # and a downward pull of 0.5 x the object's weight acts on it
+  load_start_s: 9.5        # from 9.5 s to the end (13 s)
+  workers: 0
+
 teleop:                   # the teleop stack: relative motion mapping limits and the live endpoint
   workspace_lo: [-0.20, -0.30, 0.02]   # m, world box the hand target is clamped to
   workspace_hi: [0.30, 0.30, 0.45]

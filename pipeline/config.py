@@ -305,6 +305,54 @@ class LSTMHandEvalConfig:
 
 
 @dataclass(frozen=True)
+class HandVLAEvalConfig:
+    """The `hand_vla_eval` plan (docs/hand_vla_eval.md): trial counts, fixed before any result, and
+    the occlusion protocol. Every policy gets the same trials (scene, objects, operator, seeds).
+
+    Clutter: `clutter_trials` per split, cycling over the split's objects in a seeded order, each
+    scene holding `clutter_objects` objects (target included) from the same split. Occlusion: the
+    clock starts at the pre-grasp; `visible_s` with images, then `occluded_s` with every image the
+    policy reads blacked out, while the operator lifts, carries, reorients and shakes the hand and a
+    downward pull of `load_fraction` times the object's weight acts on it from `load_start_s`.
+    """
+
+    clutter_trials: tuple[tuple[str, int], ...] = (("hand_train", 120), ("unseen", 90))
+    clutter_objects: tuple[int, int] = (3, 6)
+    occlusion_split: str = "hand_train"
+    occlusion_trials: int = 180
+    visible_s: float = 3.0
+    occluded_s: float = 10.0
+    lift_m: float = 0.10
+    lift_s: float = 1.0
+    carry_m: float = 0.15
+    carry_s: float = 2.0
+    reorient_deg: float = 45.0
+    reorient_s: float = 1.5
+    shake_m: float = 0.015
+    shake_hz: float = 3.0
+    shake_s: float = 2.0
+    load_fraction: float = 0.5
+    load_start_s: float = 9.5
+    workers: int = 0
+
+    def __post_init__(self) -> None:
+        for split, n in self.clutter_trials:
+            _check(n >= 1, f"hand_vla_eval.clutter_trials.{split}", "must be >= 1", n)
+        lo, hi = self.clutter_objects
+        _check(2 <= lo <= hi <= 8, "hand_vla_eval.clutter_objects", "must be [low, high] within the clutter scene's 2..8", self.clutter_objects)
+        _check(self.occlusion_trials >= 1, "hand_vla_eval.occlusion_trials", "must be >= 1", self.occlusion_trials)
+        _check(self.visible_s > 0 and self.occluded_s > 0, "hand_vla_eval.visible_s/occluded_s", "must be > 0", (self.visible_s, self.occluded_s))
+        motion = self.visible_s + self.lift_s + self.carry_s + self.reorient_s + self.shake_s
+        _check(motion <= self.load_start_s < self.visible_s + self.occluded_s, "hand_vla_eval.load_start_s",
+               f"must fall after the motions ({motion:g} s) and before the end ({self.visible_s + self.occluded_s:g} s)", self.load_start_s)  # fmt: skip
+        _check(0.0 <= self.load_fraction <= 2.0, "hand_vla_eval.load_fraction", "must be in [0, 2]", self.load_fraction)
+
+    @property
+    def clutter_splits(self) -> dict[str, int]:
+        return dict(self.clutter_trials)
+
+
+@dataclass(frozen=True)
 class TeleopConfig:
     """The teleop stack (pipeline/teleop): mapping limits and the live pose endpoint. The input rate
     is the paper's 90 Hz (`pipeline.teleop.messages.VR_RATE_HZ`), recording the sim's 30 Hz."""
@@ -437,6 +485,7 @@ class Params:
     tactile_ae: TactileAEStageConfig = field(default_factory=TactileAEStageConfig)
     lstm_hand: LSTMHandStageConfig = field(default_factory=LSTMHandStageConfig)
     lstm_hand_eval: LSTMHandEvalConfig = field(default_factory=LSTMHandEvalConfig)
+    hand_vla_eval: HandVLAEvalConfig = field(default_factory=HandVLAEvalConfig)
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     teleop_demo: TeleopDemoConfig = field(default_factory=TeleopDemoConfig)
     operator_model: OperatorTimeModel = field(default_factory=OperatorTimeModel)

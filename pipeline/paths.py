@@ -61,6 +61,14 @@ LSTM_HAND_EVAL = stage_reports("lstm_hand_eval")
 LSTM_HAND_EVAL_PLOT = "reports/lstm_hand_eval/success.png"
 LSTM_HAND_EVAL_STAGING = "data/staging/lstm_hand_eval"
 
+# hand_vla_demos: the LSTM expert grasps in clutter, approach included (wrist camera, language, tactile)
+HAND_VLA_DEMOS = DatasetPaths("data/hand_vla_demos", "dexcopilot/hand_vla_demos", "data/staging/hand_vla_demos")
+HAND_VLA_DEMOS_REPORTS = stage_reports("hand_vla_demos")
+
+# hand_vla_features: hand_vla_demos plus observation.tactile.latent from models/tactile_ae (derived dataset)
+HAND_VLA_FEATURES = DatasetPaths("data/hand_vla_features", "dexcopilot/hand_vla_features", "data/staging/hand_vla_features")
+HAND_VLA_FEATURES_REPORTS = stage_reports("hand_vla_features")
+
 # teleop_demo: one dataset per variant, the session logs beside them
 TELEOP_DEMO_ROOT = "data/teleop_demo"
 TELEOP_DEMO_LOGS = "data/teleop_demo/logs"
