@@ -70,6 +70,7 @@ def write_lerobot_dataset(
         ds = LeRobotDataset.create(
             repo_id, fps=fps, features=schema.lerobot_features(), root=staging,
             use_videos=schema.has_videos, video_backend="pyav", streaming_encoding=schema.has_videos,
+            encoder_queue_maxsize=0,  # unbounded: a full queue makes LeRobot drop frames (silently shifting every later frame)
         )  # fmt: skip
         with _quiet_datasets(), _skip_image_embedding(schema):
             bar = tqdm(indices, desc=f"writing {repo_id}", unit="episode", disable=not progress)

@@ -51,9 +51,32 @@ def validate_dataset(root: str | Path, repo_id: str, schema: DatasetSchema, fps:
         raise DatasetError(f"{root}: fps is {meta.fps}, expected {fps}")
     _check_features(root, meta.features, schema)
     lengths = _check_frames(root, ds, schema, meta.fps)
+    _check_videos(root, meta)
     _check_stats(root, meta.stats or {}, schema)
     rows = _check_episode_meta(root, lengths)
     return _summary(root, schema, rows, ds)
+
+
+def _check_videos(root: Path, meta: Any) -> None:
+    """Every video file holds exactly one frame per frame of the episodes it stores: an encoder that
+    dropped a frame shifts every later image against its row (LeRobot reads video by timestamp)."""
+    videos = [k for k, f in meta.features.items() if f.get("dtype") == "video"]
+    if not videos:
+        return
+    import av
+
+    episodes = meta.episodes.to_pandas()
+    for key in videos:
+        for (chunk, file), group in episodes.groupby([f"videos/{key}/chunk_index", f"videos/{key}/file_index"]):
+            path = root / meta.info.video_path.format(video_key=key, chunk_index=int(chunk), file_index=int(file))
+            with av.open(str(path)) as container:
+                frames = sum(1 for packet in container.demux(video=0) if packet.size)
+            want = int(group["length"].sum())
+            if frames != want:
+                raise DatasetError(
+                    f"{path}: {frames} video frames for {want} dataset frames of {key} (episodes "
+                    f"{int(group['episode_index'].min())}..{int(group['episode_index'].max())}): the encoder dropped frames; write the dataset again"
+                )
 
 
 def _check_written_schema(root: Path, schema: DatasetSchema) -> None:

@@ -1,0 +1,77 @@
+"""Video datasets keep every frame: a slow encoder must not drop one (LeRobot's streaming encoder drops
+frames when its queue is full, shifting every later image against its row), and validation catches a
+video file that lost frames."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from data_helpers import episode_meta, synthetic_frames
+
+from pipeline.data.episodes import EpisodeStore
+from pipeline.data.lerobot_writer import write_lerobot_dataset
+from pipeline.data.recording import hand_vla_demos_schema_for
+from pipeline.data.schema import Source, image_key
+from pipeline.data.validate import validate_dataset
+from pipeline.errors import DatasetError
+from pipeline.sim.hand import hand_spec
+
+FRAMES = 36  # more than LeRobot's default encoder queue (30)
+
+
+@pytest.fixture()
+def slow_encoder(monkeypatch):
+    """Each frame takes the encoder thread 0.15 s, longer than LeRobot's 0.1 s wait on a full queue."""
+    from lerobot.datasets import video_utils
+
+    init = video_utils._CameraEncoderThread.__init__
+
+    def slow_init(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        fast = self.frame_queue
+
+        class Slow:
+            def get(self_, *a, **kw):
+                item = fast.get(*a, **kw)
+                time.sleep(0.15)
+                return item
+
+            def __getattr__(self_, name):
+                return getattr(fast, name)
+
+        self.frame_queue = Slow()
+
+    monkeypatch.setattr(video_utils._CameraEncoderThread, "__init__", slow_init)
+
+
+def _staged(root: Path) -> tuple[EpisodeStore, object]:
+    schema = hand_vla_demos_schema_for(hand_spec("xhand"), "wrist", (24, 32))
+    store = EpisodeStore(root / "staging", schema)
+    frames = synthetic_frames(schema, FRAMES, int(Source.POLICY), seed=0)
+    frames[image_key("wrist")] = np.random.default_rng(0).integers(0, 255, (FRAMES, 24, 32, 3), dtype=np.uint8)
+    store.put(episode_meta(0, "controller"), frames)
+    return store, schema
+
+
+def test_a_slow_encoder_loses_no_frame(tmp_path, slow_encoder):
+    store, schema = _staged(tmp_path)
+    out = write_lerobot_dataset(store, tmp_path / "ds", "dexcopilot/video_test", schema, progress=False)
+    assert validate_dataset(out, "dexcopilot/video_test", schema)["frames"] == FRAMES
+
+
+def test_validation_names_a_video_that_lost_frames(tmp_path, slow_encoder, monkeypatch):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    create = LeRobotDataset.create.__func__
+
+    def lossy(cls, *args, **kwargs):  # LeRobot's default queue: the encoder drops frames
+        return create(cls, *args, **(kwargs | {"encoder_queue_maxsize": 30}))
+
+    monkeypatch.setattr(LeRobotDataset, "create", classmethod(lossy))
+    store, schema = _staged(tmp_path)
+    out = write_lerobot_dataset(store, tmp_path / "ds", "dexcopilot/video_test", schema, progress=False)
+    with pytest.raises(DatasetError, match=r"video frames for 36 dataset frames .*dropped frames"):
+        validate_dataset(out, "dexcopilot/video_test", schema)
