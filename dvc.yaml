@@ -80,7 +80,8 @@ stages:
       - pipeline/data/validate.py
       - pipeline/errors.py
       - pipeline/guard.py
-      - pipeline/eval
+      - pipeline/eval/__init__.py
+      - pipeline/eval/stats.py
       - pipeline/operators
       - pipeline/parallel
       - pipeline/params.py
@@ -91,6 +92,7 @@ stages:
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
       - pipeline/reports/__init__.py
       - pipeline/reports/collection.py
       - pipeline/reports/success.py
@@ -212,7 +214,9 @@ stages:
       - pipeline/data/validate.py
       - pipeline/errors.py
       - pipeline/guard.py
-      - pipeline/eval
+      - pipeline/eval/__init__.py
+      - pipeline/eval/hand_grasp.py
+      - pipeline/eval/stats.py
       - pipeline/operators
       - pipeline/parallel
       - pipeline/params.py
@@ -223,6 +227,7 @@ stages:
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
       - pipeline/reports/__init__.py
       - pipeline/reports/hand_grasp.py
       - pipeline/reports/success.py
@@ -246,6 +251,211 @@ stages:
           cache: false
     plots:
       - reports/lstm_hand_eval/success.png:
+          cache: false
+
+  hand_vla_demos:
+    cmd: python -m stages.hand_vla_demos
+    deps:
+      - data/objects/catalog.parquet
+      - models/lstm_hand/policy.pt
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/publish.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/eval/__init__.py
+      - pipeline/eval/stats.py
+      - pipeline/guard.py
+      - pipeline/operators
+      - pipeline/parallel
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
+      - pipeline/reports/__init__.py
+      - pipeline/reports/collection.py
+      - pipeline/reports/success.py
+      - pipeline/rollout
+      - pipeline/seeding.py
+      - pipeline/sim
+      - pipeline/teleop
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/hand_vla_demos.py
+    params:
+      - seed
+      - sim
+      - hand_demos
+      - hand_vla_demos
+    outs:
+      - data/hand_vla_demos
+      - reports/hand_vla_demos/report.json:
+          cache: false
+    metrics:
+      - reports/hand_vla_demos/metrics.json:
+          cache: false
+
+  hand_vla_features:
+    cmd: python -m stages.hand_vla_features
+    deps:
+      - data/hand_vla_demos
+      - models/tactile_ae/encoder.pt
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/config.py
+      - pipeline/data/__init__.py
+      - pipeline/data/derive.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/parallel
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_dataset.py
+      - pipeline/policies/tactile_features.py
+      - pipeline/seeding.py
+      - pipeline/sim
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/hand_vla_features.py
+    params:
+      - sim.hand
+    outs:
+      - data/hand_vla_features
+      - reports/hand_vla_features/report.json:
+          cache: false
+    metrics:
+      - reports/hand_vla_features/metrics.json:
+          cache: false
+
+  hand_vla:
+    foreach: ${hand_vla.variants}
+    do:
+      cmd: python -m stages.hand_vla ${item}
+      deps:
+        - data/hand_vla_features
+        - models/tactile_ae/encoder.pt
+        - pipeline/__init__.py
+        - pipeline/artifacts.py
+        - pipeline/config.py
+        - pipeline/data/__init__.py
+        - pipeline/data/derive.py
+        - pipeline/data/episodes.py
+        - pipeline/data/lerobot_writer.py
+        - pipeline/data/schema.py
+        - pipeline/data/validate.py
+        - pipeline/errors.py
+        - pipeline/parallel
+        - pipeline/params.py
+        - pipeline/paths.py
+        - pipeline/policies/__init__.py
+        - pipeline/policies/dexvla
+        - pipeline/policies/frame_cache.py
+        - pipeline/policies/hand_data.py
+        - pipeline/policies/tactile_ae.py
+        - pipeline/policies/tactile_dataset.py
+        - pipeline/policies/tactile_features.py
+        - pipeline/policies/train.py
+        - pipeline/policies/training.py
+        - pipeline/seeding.py
+        - pipeline/sim/__init__.py
+        - pipeline/sim/hands
+        - stages/__init__.py
+        - stages/_common.py
+        - stages/hand_vla.py
+      params:
+        - seed
+        - hand_vla
+      outs:
+        - models/hand_vla/${item}
+        - reports/hand_vla/train/${item}/report.json:
+            cache: false
+      metrics:
+        - reports/hand_vla/train/${item}/metrics.json:
+            cache: false
+      plots:
+        - reports/hand_vla/train/${item}/curve.csv:
+            cache: false
+
+  hand_vla_eval:
+    cmd: python -m stages.hand_vla_eval
+    deps:
+      - data/objects/catalog.parquet
+      - models/hand_vla
+      - models/lstm_hand/policy.pt
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/publish.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/eval/__init__.py
+      - pipeline/eval/hand_vla.py
+      - pipeline/eval/hand_vla_plan.py
+      - pipeline/eval/stats.py
+      - pipeline/guard.py
+      - pipeline/operators
+      - pipeline/parallel
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
+      - pipeline/reports/__init__.py
+      - pipeline/reports/hand_vla.py
+      - pipeline/reports/success.py
+      - pipeline/rollout/__init__.py
+      - pipeline/rollout/collect.py
+      - pipeline/rollout/hand_demo.py
+      - pipeline/seeding.py
+      - pipeline/sim
+      - pipeline/teleop/__init__.py
+      - pipeline/teleop/messages.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/hand_vla_eval.py
+    params:
+      - seed
+      - sim
+      - hand_demos
+      - hand_vla.variants
+      - hand_vla_eval
+    outs:
+      - reports/hand_vla/report.json:
+          cache: false
+      - reports/hand_vla/success.png:
+          cache: false
+    metrics:
+      - reports/hand_vla/metrics.json:
           cache: false
 
   bench_sim:
@@ -301,7 +511,8 @@ stages:
       - pipeline/data/validate.py
       - pipeline/errors.py
       - pipeline/guard.py
-      - pipeline/eval
+      - pipeline/eval/__init__.py
+      - pipeline/eval/stats.py
       - pipeline/operators
       - pipeline/parallel
       - pipeline/params.py
@@ -312,6 +523,7 @@ stages:
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
       - pipeline/reports/__init__.py
       - pipeline/reports/collection.py
       - pipeline/reports/success.py
@@ -369,6 +581,7 @@ stages:
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
       - pipeline/rollout
       - pipeline/seeding.py
       - pipeline/sim
@@ -387,17 +600,33 @@ stages:
     deps:
       - benchmarks/__init__.py
       - benchmarks/policy.py
+      - benchmarks/probe.py
       - pipeline/__init__.py
       - pipeline/artifacts.py
+      - pipeline/config.py
       - pipeline/data/__init__.py
+      - pipeline/data/derive.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
       - pipeline/data/schema.py
+      - pipeline/data/validate.py
       - pipeline/errors.py
       - pipeline/paths.py
       - pipeline/policies/__init__.py
       - pipeline/policies/dexvla
+      - pipeline/policies/frame_cache.py
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_dataset.py
+      - pipeline/policies/tactile_features.py
       - pipeline/policies/train.py
       - pipeline/policies/training.py
       - pipeline/seeding.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/hands/__init__.py
+      - pipeline/sim/hands/coupled_constants.py
+      - pipeline/sim/hands/spec.py
+      - pipeline/sim/hands/xhand_constants.py
     outs:
       - reports/bench/policy.json:
           cache: false
@@ -436,6 +665,7 @@ stages:
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
       - pipeline/rollout
       - pipeline/seeding.py
       - pipeline/sim
@@ -473,7 +703,6 @@ stages:
       - pipeline/data/schema.py
       - pipeline/data/validate.py
       - pipeline/errors.py
-      - pipeline/eval
       - pipeline/guard.py
       - pipeline/operators
       - pipeline/parallel
@@ -485,6 +714,7 @@ stages:
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
       - pipeline/reports/__init__.py
       - pipeline/reports/collection.py
       - pipeline/reports/success.py
@@ -511,12 +741,18 @@ stages:
   bench_dag:
     cmd: python -m benchmarks.dag
     deps:
+      - reports/hand_vla/report.json
+      - reports/hand_vla/train/force/report.json
+      - reports/hand_vla/train/force_spatial/report.json
+      - reports/hand_vla/train/none/report.json
       - reports/objects/report.json
       - reports/grasp_check/report.json
       - reports/hand_demos/report.json
       - reports/tactile_ae/report.json
       - reports/lstm_hand/report.json
       - reports/lstm_hand_eval/report.json
+      - reports/hand_vla_demos/report.json
+      - reports/hand_vla_features/report.json
       - reports/teleop_demo/report.json
       - reports/bench/sim.json
       - reports/bench/teleop.json
@@ -528,6 +764,7 @@ stages:
       - benchmarks/probe.py
       - pipeline/__init__.py
       - pipeline/artifacts.py
+      - pipeline/dvcfile.py
       - pipeline/errors.py
       - pipeline/eval/__init__.py
       - pipeline/eval/stats.py
@@ -546,6 +783,7 @@ stages:
   report:
     cmd: python -m stages.report
     deps:
+      - reports/hand_vla/report.json
       - reports/grasp_check/report.json
       - reports/lstm_hand_eval/report.json
       - reports/teleop_demo/report.json

@@ -99,6 +99,27 @@ lstm_hand_eval:
   splits: [hand_train, unseen]
   workers: 0
 
+hand_vla_demos:           # the LSTM expert grasps in handheld clutter, approach included (wrist camera, language, tactile)
+  split: hand_train
+  n_objects: 0              # 0 = every object of the split (the paper's 60); else a seeded choice of that many
+  successes_per_object: 3   # the paper's 180 successful trajectories over 60 objects
+  max_attempts_per_object: 10  # an object that misses its successes by then is reported, not retried
+  clutter_objects: [3, 6]   # objects per scene, target included, from the same split
+  episodes: successful      # the dataset holds the successful attempts (all: every attempt, labelled)
+  workers: 0                # 0 = one per core
+  # the simulated handheld operator samples hand_demos' operator_* ranges
+
+hand_vla:                 # DexGrasp-VLA: one model per variant (dvc foreach), same data, seed, steps, selection rule
+  variants: [none, force, force_spatial]   # no tactile (pi_hand-origin), z^tac-f, z^tac-f + z^tac-s
+  init: scratch             # scratch | base (SFT from models/base_model: not built yet)
+  steps: 2000               # optimiser steps, batch 32: about 2.4 passes over the demos (27k training frames)
+  batch_size: 32
+  lr: 3.0e-4
+  val_episodes: 17          # held-out episodes (10 %); the best validation loss is kept
+  eval_every: 100           # steps between validations
+  freeze_vision: false      # the SFT path (frozen camera encoder, cached tokens): with init base only
+  torch_threads: 2
+
 hand_vla_eval:            # the evaluation plan of DexGrasp-VLA (docs/hand_vla_eval.md), fixed before any result
   clutter_trials: [[hand_train, 120], [unseen, 90]]   # paired trials per policy: 2 per hand_train object, 3 per unseen
   clutter_objects: [3, 6]  # objects per clutter scene, target included
@@ -110,7 +131,7 @@ hand_vla_eval:            # the evaluation plan of DexGrasp-VLA (docs/hand_vla_e
   lift_s: 1.0
   carry_m: 0.15            # carries sideways,
   carry_s: 2.0
-  reorient_deg: 45.0       # rotates the hand about its approach axis,
+  reorient_deg: 45.0       # rolls the hand about the fingers' axis,
   reorient_s: 1.5
   shake_m: 0.015           # shakes it (sinusoid, amplitude and frequency),
   shake_hz: 3.0

@@ -14,10 +14,8 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-import yaml
-
 from benchmarks.probe import machine_probe_us
-from pipeline import paths
+from pipeline import dvcfile, paths
 from pipeline.artifacts import wall_time_s, write_report
 from pipeline.errors import exit_on_error
 from pipeline.reports.summary import BUDGET_S
@@ -25,9 +23,9 @@ from pipeline.reports.summary import BUDGET_S
 SELF = ("bench_dag", "report")  # the stages that read this report run after it
 
 
-def report_of(stage: dict) -> str | None:
+def report_of(stage: dict, name: str = "") -> str | None:
     """The full report of a dvc.yaml stage: the report beside its headline metrics file (pipeline/paths.py)."""
-    pairs = {v.metrics: v.report for v in vars(paths).values() if isinstance(v, paths.ReportPaths)}
+    pairs = {v.metrics: v.report for v in paths.all_reports([name])}
     for m in stage.get("metrics", []):
         m = next(iter(m)) if isinstance(m, dict) else m
         if m in pairs:
@@ -36,12 +34,12 @@ def report_of(stage: dict) -> str | None:
 
 
 def stage_times(dvc_yaml: str | Path = "dvc.yaml") -> tuple[dict[str, dict], list[str]]:
-    stages = yaml.safe_load(Path(dvc_yaml).read_text())["stages"]
+    stages = dvcfile.stages(dvc_yaml)
     times, missing = {}, []
     for name, stage in stages.items():
         if name in SELF:
             continue
-        report = report_of(stage)
+        report = report_of(stage, name)
         path = Path(report) if report else None
         if path is None or not path.is_file() or "wall_time_s" not in (r := json.loads(path.read_text())):
             missing.append(name)

@@ -44,8 +44,7 @@ def _rate(cfg: ParallelConfig, workers: int, specs: list, sim) -> dict:
     return {"episodes": len(specs), "seconds": round(seconds, 2), "episodes_per_min": round(60 * len(specs) / seconds, 2)}
 
 
-HEADLINE = ("collection.speedup_2_vs_1", "collection.dask_speedup_2_vs_1", "per_task_overhead_ms.local_pool",
-            "per_task_overhead_ms.dask_local_cluster")
+HEADLINE = ("collection.speedup_2_vs_1", "collection.dask_speedup_2_vs_1")
 
 
 def _overhead(cfg: ParallelConfig, n: int) -> float:

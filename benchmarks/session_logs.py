@@ -54,7 +54,7 @@ from pipeline.teleop.messages import VR_RATE_HZ, VRSample
 BENCH = BENCH_SESSION_LOGS
 FORMATS = ("legacy", "h264", "jpeg", "png")  # legacy = format 2; the others: format 3 with that camera codec
 TARGET_RATIO = 10.0
-HEADLINE = ("ratio_legacy_over_h264", "bytes_per_s.h264", "image_psnr_db.h264.min")
+HEADLINE = ("ratio_legacy_over_h264", "image_psnr_db.h264.min")
 
 # ---------------------------------------------------------------- the legacy format (2), frozen
 

@@ -31,7 +31,7 @@ from pipeline.sim.env import DexEnv, EnvOptions
 from pipeline.sim.objects import load_catalog
 
 GRASP_REPORT = Path(GRASP_CHECK.report)  # the bench holds objects this check held
-HEADLINE = tuple(f"results.{m}_holding.ticks_per_s_{k}" for m in ("arm", "handheld") for k in ("tactile_on", "tactile_on_3cams"))
+HEADLINE = tuple(f"results.{m}_holding.ticks_per_s_tactile_on" for m in ("arm", "handheld"))
 
 
 def _holding_env(sim, catalog, name: str, mode: str) -> tuple[DexEnv, dict]:

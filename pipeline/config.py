@@ -146,6 +146,33 @@ class HandDemosConfig:
 
 
 @dataclass(frozen=True)
+class HandVLADemosConfig:
+    """The `hand_vla_demos` collection: the LSTM expert grasps in handheld clutter, approach included.
+
+    Each of the split's objects (or `n_objects` of them in a seeded choice; 0 = all) is the target of
+    a seeded sequence of attempts, run in rounds until it has `successes_per_object` successes or has
+    used `max_attempts_per_object`. A scene holds `clutter_objects` [low, high] objects, the target
+    included, from the same split. The simulated operator's ranges are hand_demos' `operator_*`.
+    """
+
+    split: str = "hand_train"
+    n_objects: int = 0  # 0 = every object of the split (the paper's 60)
+    successes_per_object: int = 3  # the paper's 180 successful grasps over 60 objects
+    max_attempts_per_object: int = 10
+    clutter_objects: tuple[int, int] = (3, 6)
+    episodes: Literal["successful", "all"] = "successful"  # which attempts the dataset holds (every outcome is reported)
+    workers: int = 0  # 0 = one per core
+
+    def __post_init__(self) -> None:
+        _check(self.n_objects >= 0, "hand_vla_demos.n_objects", "must be >= 0 (0 = every object of the split)", self.n_objects)
+        _check(self.successes_per_object >= 1, "hand_vla_demos.successes_per_object", "must be >= 1", self.successes_per_object)
+        _check(self.max_attempts_per_object >= self.successes_per_object, "hand_vla_demos.max_attempts_per_object",
+               f"must be >= successes_per_object ({self.successes_per_object})", self.max_attempts_per_object)  # fmt: skip
+        lo, hi = self.clutter_objects
+        _check(2 <= lo <= hi <= 8, "hand_vla_demos.clutter_objects", "must be [low, high] within the clutter scene's 2..8", self.clutter_objects)
+
+
+@dataclass(frozen=True)
 class TactileAEConfig:
     """Size of the tactile autoencoder.
 
@@ -305,6 +332,38 @@ class LSTMHandEvalConfig:
 
 
 @dataclass(frozen=True)
+class HandVLAConfig:
+    """The `hand_vla` stage: DexGrasp-VLA variants trained on data/hand_vla_features, one per `variants`
+    entry (the DVC foreach), with the same data, seed, steps and selection rule: the checkpoint with
+    the best validation loss on `val_episodes` held-out episodes is kept, not the last one.
+
+    init: `scratch` (random weights) or `base` (SFT from models/base_model, once that stage exists).
+    freeze_vision: the SFT path (frozen camera encoder, cached image tokens); only sensible from `base`.
+    The policy's sizes are DexVLAConfig's defaults (docs/policy.md).
+    """
+
+    variants: tuple[str, ...] = ("none", "force", "force_spatial")
+    init: Literal["scratch", "base"] = "scratch"
+    steps: int = 2000
+    batch_size: int = 32
+    lr: float = 3e-4
+    val_episodes: int = 17
+    eval_every: int = 100
+    freeze_vision: bool = False
+    torch_threads: int = 2
+
+    def __post_init__(self) -> None:
+        for v in self.variants:
+            _check(v in ("none", "force", "force_spatial"), "hand_vla.variants", "each must be none, force or force_spatial", v)
+        _check(len(set(self.variants)) == len(self.variants), "hand_vla.variants", "must not repeat", self.variants)
+        _check(self.steps >= 1 and self.batch_size >= 1 and self.eval_every >= 1, "hand_vla.steps/batch_size/eval_every", "must be >= 1",
+               (self.steps, self.batch_size, self.eval_every))  # fmt: skip
+        _check(self.val_episodes >= 1, "hand_vla.val_episodes", "must be >= 1 (the selection rule needs held-out episodes)", self.val_episodes)
+        _check(not (self.freeze_vision and self.init == "scratch"), "hand_vla.freeze_vision",
+               "a frozen random vision encoder learns nothing: use it with init: base", self.freeze_vision)  # fmt: skip
+
+
+@dataclass(frozen=True)
 class HandVLAEvalConfig:
     """The `hand_vla_eval` plan (docs/hand_vla_eval.md): trial counts, fixed before any result, and
     the occlusion protocol. Every policy gets the same trials (scene, objects, operator, seeds).
@@ -312,7 +371,7 @@ class HandVLAEvalConfig:
     Clutter: `clutter_trials` per split, cycling over the split's objects in a seeded order, each
     scene holding `clutter_objects` objects (target included) from the same split. Occlusion: the
     clock starts at the pre-grasp; `visible_s` with images, then `occluded_s` with every image the
-    policy reads blacked out, while the operator lifts, carries, reorients and shakes the hand and a
+    policy reads blacked out, while the operator lifts, carries, rolls (about the fingers' axis) and shakes the hand and a
     downward pull of `load_fraction` times the object's weight acts on it from `load_start_s`.
     """
 
@@ -485,6 +544,8 @@ class Params:
     tactile_ae: TactileAEStageConfig = field(default_factory=TactileAEStageConfig)
     lstm_hand: LSTMHandStageConfig = field(default_factory=LSTMHandStageConfig)
     lstm_hand_eval: LSTMHandEvalConfig = field(default_factory=LSTMHandEvalConfig)
+    hand_vla_demos: HandVLADemosConfig = field(default_factory=HandVLADemosConfig)
+    hand_vla: HandVLAConfig = field(default_factory=HandVLAConfig)
     hand_vla_eval: HandVLAEvalConfig = field(default_factory=HandVLAEvalConfig)
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     teleop_demo: TeleopDemoConfig = field(default_factory=TeleopDemoConfig)

@@ -16,7 +16,7 @@ from pathlib import Path
 LAYERS: dict[int, tuple[tuple[str, ...], str]] = {
     0: (
         ("pipeline", "pipeline.errors", "pipeline.seeding", "pipeline.config", "pipeline.params", "pipeline.profiles",
-         "pipeline.paths", "pipeline.artifacts", "pipeline.parallel", "pipeline.codegraph", "pipeline.layers",
+         "pipeline.paths", "pipeline.artifacts", "pipeline.parallel", "pipeline.codegraph", "pipeline.layers", "pipeline.dvcfile",
          "pipeline.data.schema", "pipeline.teleop.messages"),
         "the vocabulary everyone shares: errors, seeding, params, artifact paths, the dataset feature schema, "
         "the operator-input messages",
@@ -30,7 +30,7 @@ LAYERS: dict[int, tuple[tuple[str, ...], str]] = {
     4: (("pipeline.rollout",), "run any arm slot x hand slot in the env, in parallel workers"),
     5: (("pipeline.eval", "pipeline.reports"), "protocols and statistics; tables and figures"),
     6: (
-        ("stages", "benchmarks", "pipeline.flows", "pipeline.teleop.live", "pipeline.teleop.client"),
+        ("stages", "benchmarks", "pipeline.flows", "pipeline.teleop.live", "pipeline.teleop.client", "pipeline.sim.views"),
         "entry points: DVC stages, benchmarks, flows, command-line tools",
     ),
 }

@@ -69,6 +69,30 @@ HAND_VLA_DEMOS_REPORTS = stage_reports("hand_vla_demos")
 HAND_VLA_FEATURES = DatasetPaths("data/hand_vla_features", "dexcopilot/hand_vla_features", "data/staging/hand_vla_features")
 HAND_VLA_FEATURES_REPORTS = stage_reports("hand_vla_features")
 
+# hand_vla (one model per variant: a DVC foreach), hand_vla_eval (its report is reports/hand_vla/)
+HAND_VLA_MODELS = "models/hand_vla"
+HAND_VLA_EVAL = stage_reports("hand_vla")
+HAND_VLA_EVAL_PLOT = "reports/hand_vla/success.png"
+HAND_VLA_EVAL_STAGING = "data/staging/hand_vla_eval"
+
+
+def hand_vla_model(variant: str) -> str:
+    """A DexGrasp-VLA variant's training folder (checkpoints, curve); its policy is `pretrained_model/` in it."""
+    return f"{HAND_VLA_MODELS}/{variant}"
+
+
+def hand_vla_pretrained(variant: str) -> str:
+    return f"{hand_vla_model(variant)}/pretrained_model"
+
+
+def hand_vla_train_reports(variant: str) -> ReportPaths:
+    return stage_reports(f"hand_vla/train/{variant}")
+
+
+def hand_vla_train_curve(variant: str) -> str:
+    return f"reports/hand_vla/train/{variant}/curve.csv"
+
+
 # teleop_demo: one dataset per variant, the session logs beside them
 TELEOP_DEMO_ROOT = "data/teleop_demo"
 TELEOP_DEMO_LOGS = "data/teleop_demo/logs"
@@ -89,6 +113,29 @@ SUMMARY = ReportPaths("reports/summary.json", "reports/summary.metrics.json")
 SUMMARY_MD = "reports/summary.md"
 SUMMARY_PLOT = "reports/summary.png"
 SUMMARY_ROWS = "reports/summary_rows.csv"  # the measured rows, for `dvc plots diff`
+
+STAGE_REPORTS = {"hand_vla_eval": HAND_VLA_EVAL}  # stages whose report is not reports/<stage>/
+
+
+def report_of_stage(stage: str) -> ReportPaths:
+    """Where stage `stage` writes its report and headline metrics."""
+    return STAGE_REPORTS.get(stage, stage_reports(stage))
+
+
+FOREACH_OUTPUTS = {"hand_vla": lambda v: (hand_vla_model(v), hand_vla_train_curve(v))}  # a foreach stage's per-item paths
+FOREACH_REPORTS = {"hand_vla": hand_vla_train_reports}  # a foreach stage's per-item report and headline
+
+
+def all_reports(stage_names: tuple[str, ...] | list[str] = ()) -> list[ReportPaths]:
+    """Every stage's ReportPaths: the constants of this module and, for each `<stage>@<item>` of a
+    foreach stage in `stage_names`, that item's."""
+    out = [v for v in globals().values() if isinstance(v, ReportPaths)]
+    for name in stage_names:
+        stage, _, item = name.partition("@")
+        if item and stage in FOREACH_REPORTS:
+            out.append(FOREACH_REPORTS[stage](item))
+    return out
+
 
 # benchmarks
 BENCH_SIM = bench_reports("sim")

@@ -16,6 +16,18 @@ lstm_hand:
     epochs: 2
 lstm_hand_eval:
   trials_per_split: 2
+hand_vla_demos:
+  n_objects: 2
+  successes_per_object: 1
+  max_attempts_per_object: 2
+  episodes: all             # the smoke LSTM barely grasps: keep its attempts so the dataset is never empty
+hand_vla:
+  steps: 4
+  eval_every: 2
+  val_episodes: 1
+hand_vla_eval:
+  clutter_trials: [[hand_train, 2], [unseen, 1]]
+  occlusion_trials: 1
 teleop_demo:
   repeats: 1
   max_objects: 2

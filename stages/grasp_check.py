@@ -15,7 +15,7 @@ from pipeline.paths import CATALOG, GRASP_CHECK, GRASP_CHECK_STAGING
 from pipeline.rollout.grasp_check import run_grasp_check
 from stages._common import parse
 
-HEADLINE = ("summary.held", "summary.held_fraction", "summary.sim_unstable")
+HEADLINE = ("summary.held_fraction", "summary.sim_unstable")
 
 
 def main() -> None:

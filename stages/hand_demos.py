@@ -19,7 +19,7 @@ from pipeline.rollout.hand_demo import collect_hand_demos
 from stages._common import parse
 
 NOTE = "success = grasped and lifted >= 8 cm at the end of the hold; operators are simulated models"
-HEADLINE = ("episodes", "success_by_source.controller.rate", "success_by_source.teleop.rate", "rejected.episodes")
+HEADLINE = ("episodes", "success_by_source.controller.rate", "success_by_source.teleop.rate")
 
 
 def main() -> None:

@@ -22,7 +22,7 @@ from pipeline.seeding import derive_seed
 from pipeline.sim.hand import hand_spec
 from stages._common import parse
 
-HEADLINE = ("val_mse", "val_rmse_rad", "train_seconds")
+HEADLINE = ("val_mse", "train_seconds")
 
 
 def main() -> None:

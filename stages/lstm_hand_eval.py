@@ -20,7 +20,7 @@ from pipeline.paths import CATALOG, LSTM_HAND_EVAL, LSTM_HAND_EVAL_PLOT, LSTM_HA
 from pipeline.reports.hand_grasp import plot, summarise
 from stages._common import parse
 
-HEADLINE = tuple(f"summary.{p}/{s}.rate" for p in ("force_adaptive", "hand_teleop", "lstm") for s in ("hand_train", "unseen"))
+HEADLINE = tuple(f"summary.{p}/{s}.rate" for p in ("force_adaptive", "lstm") for s in ("hand_train", "unseen"))
 
 
 def main() -> None:
@@ -30,7 +30,7 @@ def main() -> None:
     rows = evaluate(params.sim, Path(CATALOG), params.hand_demos, params.seed, cfg.trials_per_split, cfg.splits, contenders,
                     worker_count(cfg.workers), LSTM_HAND_EVAL_STAGING)  # fmt: skip
     report = summarise(rows) | {"trials_per_split": cfg.trials_per_split, "wall_time_s": wall_time_s()}
-    write_report(report, LSTM_HAND_EVAL.report, LSTM_HAND_EVAL.metrics, (*HEADLINE, "trials_per_split"))
+    write_report(report, LSTM_HAND_EVAL.report, LSTM_HAND_EVAL.metrics, HEADLINE)
     plot(report, LSTM_HAND_EVAL_PLOT)
     print(json.dumps(report["summary"], indent=1))
 

@@ -10,7 +10,7 @@ from pipeline.paths import CATALOG, OBJECTS
 from pipeline.sim.objects import catalog_summary, load_catalog, make_catalog, save_catalog
 from stages._common import parse
 
-HEADLINE = ("objects", "families", "kinds")
+HEADLINE = ("objects",)
 
 
 def main() -> None:

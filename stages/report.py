@@ -14,7 +14,7 @@ from pathlib import Path
 
 from pipeline.artifacts import wall_time_s, write_json
 from pipeline.errors import exit_on_error
-from pipeline.paths import BENCH_DAG, SUMMARY, SUMMARY_MD, SUMMARY_PLOT, SUMMARY_ROWS, stage_reports
+from pipeline.paths import BENCH_DAG, SUMMARY, SUMMARY_MD, SUMMARY_PLOT, SUMMARY_ROWS, report_of_stage
 from pipeline.reports.paper import PAPER_ROWS, PIPELINE_ROWS
 from pipeline.reports.summary import build, markdown, metrics, plot, write_rows_csv
 from stages._common import parse
@@ -26,7 +26,7 @@ def main() -> None:
     parse(__doc__)
     reports = {}
     for stage in SOURCE_STAGES:  # a stage not in the DAG yet has no report: its rows read `missing`
-        path = Path(stage_reports(stage).report)
+        path = Path(report_of_stage(stage).report)
         if path.is_file():
             reports[stage] = json.loads(path.read_text())
     dag = Path(BENCH_DAG.report)

@@ -19,7 +19,7 @@ from pipeline.seeding import derive_seed
 from pipeline.sim.hand import hand_spec
 from stages._common import parse
 
-HEADLINE = ("held_out_contact_fvu", "held_out_all_fvu", "train_seconds")
+HEADLINE = ("held_out_contact_fvu", "train_seconds")
 
 
 def main() -> None:

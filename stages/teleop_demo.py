@@ -20,10 +20,7 @@ from pipeline.reports.teleop_demo import plot, report
 from pipeline.rollout.teleop_demo import collect_teleop_demo
 from stages._common import parse
 
-HEADLINE = (
-    "variants.shared.success.rate", "variants.full.success.rate", "operator_time.shared.trajectories_per_hour",
-    "operator_time.full.trajectories_per_hour", "operator_time.ratio_shared_over_full",
-)  # fmt: skip
+HEADLINE = ("variants.shared.success.rate", "variants.full.success.rate", "operator_time.ratio_shared_over_full")  # traj/h: the summary's
 
 
 def main() -> None:

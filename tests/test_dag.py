@@ -40,7 +40,7 @@ def test_dvc_repro_smoke_profile(tmp_path):
     report = read("reports/grasp_check/report.json")
     assert report["summary"]["objects"] == 6 and len(report["objects"]) == 6
     assert report["summary"]["sim_unstable"] == 0
-    assert read("reports/grasp_check/metrics.json") == {"summary": {k: report["summary"][k] for k in ("held", "held_fraction", "sim_unstable")}}
+    assert read("reports/grasp_check/metrics.json") == {"summary": {k: report["summary"][k] for k in ("held_fraction", "sim_unstable")}}
     demos = read("reports/hand_demos/report.json")
     assert demos["episodes"] == 10 and demos["collection"]["collected"] == 10 and demos["rejected"]["episodes"] == 0
     assert (tmp_path / "data/hand_demos/meta/info.json").is_file() and (tmp_path / "models/tactile_ae/encoder.pt").is_file()
@@ -53,6 +53,14 @@ def test_dvc_repro_smoke_profile(tmp_path):
     assert teleop["mcap_roundtrip"]["shared"]["identical"] == 2 and "simulated operator model" in teleop["operator_time"]["source"]
     assert len(list((tmp_path / "data/teleop_demo/logs").glob("*.mcap"))) == 4
     assert (tmp_path / "data/teleop_demo/shared_autonomy/meta/info.json").is_file()
+    vla = read("reports/hand_vla/report.json")
+    assert set(vla["policies"]) == {"vla_none", "vla_force", "vla_force_spatial", "lstm", "force_adaptive"}
+    assert (vla["clutter"]["trials_per_policy"], vla["occlusion"]["trials_per_policy"]) == (3, 1)
+    assert vla["policies"]["lstm"]["triggered"] and not vla["policies"]["vla_force"]["triggered"]
+    assert (tmp_path / "reports/hand_vla/success.png").stat().st_size > 1000
+    assert (tmp_path / "models/hand_vla/force_spatial/pretrained_model/model.safetensors").is_file()
+    assert read("reports/hand_vla/train/none/report.json")["kept_step"] in (2, 4)
+    assert read("reports/hand_vla_features/report.json")["frames"] == read("reports/hand_vla_demos/report.json")["frames"]
     assert read("reports/bench/teleop.json")["ik_solve"]["n"] > 0
     assert read("reports/bench/sim.json")["results"]["handheld_holding"]["ticks_per_s_tactile_on"] > 0
     assert read("reports/bench/parallel.json")["collection"]["local_2_workers"]["episodes"] == 4
@@ -61,7 +69,8 @@ def test_dvc_repro_smoke_profile(tmp_path):
     assert dag["total_wall_time_s"] == pytest.approx(sum(s["wall_time_s"] for s in dag["stages"].values()), abs=0.2)
     summary = read("reports/summary.json")
     rows = {r["key"]: r for t in summary["tables"] for r in t["rows"]}
-    assert rows["collection_rate.main_shared"]["ours"]["n"] == 2 and rows["dexgrasp_vla.clutter"]["status"] == "missing"
+    assert rows["collection_rate.main_shared"]["ours"]["n"] == 2 and rows["dexgrasp_vla.clutter"]["ours"]["n"] == 3
+    assert rows["pi_uni.overall"]["status"] == "missing"
     assert "| missing |" in (tmp_path / "reports/summary.md").read_text() and (tmp_path / "reports/summary.png").stat().st_size > 10_000
     second = run(dvc, "repro")
     assert "Running stage" not in second.stdout  # nothing changed: nothing runs

@@ -3,15 +3,13 @@ at any depth, registry and importlib strings included), and its outputs are the 
 
 from pathlib import Path
 
-import yaml
-
-from pipeline import codegraph, paths
+from pipeline import codegraph, dvcfile, paths
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def stages() -> dict:
-    return yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    return dvcfile.stages(ROOT / "dvc.yaml")
 
 
 def uncovered(stage: dict) -> list[str]:
@@ -36,8 +34,11 @@ def test_it_fails_on_a_missing_dep():
 def test_outputs_are_the_paths_of_pipeline_paths():
     known = {v for k, v in vars(paths).items() if isinstance(v, str) and not k.startswith("__")}
     known |= {v.root for v in vars(paths).values() if isinstance(v, paths.DatasetPaths)}
-    known |= {p for v in vars(paths).values() if isinstance(v, paths.ReportPaths) for p in (v.report, v.metrics)}
+    known |= {p for v in paths.all_reports(list(stages())) for p in (v.report, v.metrics)}
     known |= {paths.teleop_demo_dataset(v).root for v in paths.TELEOP_DEMO_DATASET_NAMES}
+    for name in stages():
+        stage, _, item = name.partition("@")
+        known |= set(paths.FOREACH_OUTPUTS[stage](item)) if item else set()
     for name, s in stages().items():
         for kind in ("outs", "metrics", "plots"):
             for out in s.get(kind, []):
@@ -51,7 +52,7 @@ def test_outputs_are_the_paths_of_pipeline_paths():
 def test_metrics_are_headline_files_and_reports_are_outputs():
     """`dvc exp show` lists every leaf of every metrics file: those are the small headline files; the
     full report beside each (per-object tables, trials) is an output kept in git, not a metric."""
-    pairs = {v.metrics: v.report for v in vars(paths).values() if isinstance(v, paths.ReportPaths)}
+    pairs = {v.metrics: v.report for v in paths.all_reports(list(stages()))}
     for name, s in stages().items():
         outs = {next(iter(o)) if isinstance(o, dict) else o for o in s.get("outs", [])}
         for out in s.get("metrics", []):
@@ -67,9 +68,9 @@ def test_report_and_bench_dag_run_after_the_stages_they_read():
     from stages.report import SOURCE_STAGES
 
     st = stages()
-    rows = {paths.stage_reports(s).report for s in SOURCE_STAGES if s in st}
+    rows = {paths.report_of_stage(s).report for s in SOURCE_STAGES if s in st}
     assert rows - set(st["report"]["deps"]) == set()
     assert paths.BENCH_DAG.report in st["report"]["deps"]
-    timed = {report_of(s) for name, s in st.items() if name not in SELF}
+    timed = {report_of(s, name) for name, s in st.items() if name not in SELF}
     assert None not in timed, "every stage declares a headline metrics file beside its report"
     assert timed - set(st["bench_dag"]["deps"]) == set()

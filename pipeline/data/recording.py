@@ -26,6 +26,7 @@ from pipeline.data.schema import (
     Source,
     arm_hand_schema,
     hand_demos_schema,
+    hand_vla_demos_schema,
     image_key,
 )
 from pipeline.sim.hands.spec import HandSpec
@@ -37,6 +38,11 @@ Observation = Mapping[str, np.ndarray]
 def hand_demos_schema_for(hand: HandSpec) -> DatasetSchema:
     """`hand_demos_schema` for a hand model of pipeline/sim/hands (e.g. `hand_spec("xhand")`)."""
     return hand_demos_schema([a.joint for a in hand.actuators], hand.finger_names, (hand.pad.rows, hand.pad.cols))
+
+
+def hand_vla_demos_schema_for(hand: HandSpec, camera: str, image_hw: tuple[int, int]) -> DatasetSchema:
+    """`hand_vla_demos_schema` for a hand model of pipeline/sim/hands and its wrist camera `camera`."""
+    return hand_vla_demos_schema([a.joint for a in hand.actuators], hand.finger_names, camera, image_hw, (hand.pad.rows, hand.pad.cols))
 
 
 def arm_hand_schema_for(hand: HandSpec, cameras: Sequence[str], image_hw: tuple[int, int], video: bool = True) -> DatasetSchema:
@@ -65,11 +71,12 @@ def _code(value: int | bool) -> np.ndarray:
     return np.array([int(value)], dtype=np.int64)
 
 
-def hand_frame(obs: Observation, action: np.ndarray, hand_source: Source) -> dict[str, np.ndarray]:
-    """One frame of the `hand_demos` schema: the hand's observation, its action and who produced it."""
+def hand_frame(obs: Observation, action: np.ndarray, hand_source: Source, cameras: Sequence[str] = ()) -> dict[str, np.ndarray]:
+    """One frame of the `hand_demos` schema (with `cameras`: of `hand_vla_demos`): the hand's
+    observation, its action and who produced it."""
     return {
         HAND_SOURCE: _code(hand_source),
-        **observation_features(obs, arm=False),
+        **observation_features(obs, arm=False, cameras=cameras),
         ACTION: np.asarray(action, dtype=np.float32),
     }
 

@@ -26,6 +26,7 @@ from pipeline.errors import DatasetError
 # Bump when a feature of any schema below changes (key, dtype, shape, names, unit or meaning).
 SCHEMA_VERSION = 1
 HAND_DEMOS = "hand_demos"
+HAND_VLA_DEMOS = "hand_vla_demos"
 ARM_HAND = "arm_hand"
 
 HAND_PREFIX = "hand."
@@ -289,6 +290,20 @@ def hand_demos_schema(
             source_feature("hand"),
         ),
     )
+
+
+def hand_vla_demos_schema(
+    joints: Sequence[str], fingers: Sequence[str], camera: str, image_hw: tuple[int, int], taxel_grid: tuple[int, int] = (10, 12)
+) -> DatasetSchema:
+    """The `hand_vla_demos` dataset: the LSTM expert's handheld grasps in clutter, approach included.
+
+    The `hand_demos` features plus the eye-in-hand camera `camera` (video, (H, W, 3) uint8) the
+    hand VLA sees; the language instruction is LeRobot's per-frame `task` ("grasp the red mug").
+    Approach frames hold the open pose (`provenance.hand_source` = controller); the expert's frames
+    after the pre-grasp are `policy`.
+    """
+    base = hand_demos_schema(joints, fingers, taxel_grid)
+    return DatasetSchema(name=HAND_VLA_DEMOS, version=SCHEMA_VERSION, features=(*base.features, camera_feature(camera, *image_hw)))
 
 
 def arm_hand_schema(

@@ -8,5 +8,10 @@
 - training.py: the one training-loop skeleton the three trainers share.
 - train.py: the training entry point for LeRobot policies (seeded, resumable, validated on held-out
   episodes, SFT from a base checkpoint), for DexVLA or any LeRobot policy config.
+- frame_cache.py: every camera frame of a dataset decoded once per dataset version into memory-mapped
+  arrays, which train.py reads instead of decoding per sample.
 - lerobot_slot.py: any LeRobot `PreTrainedPolicy` with its processors in the hand or arm slot.
+- tactile_features.py: `TactileLatentStep`, the processor step that owns the tactile autoencoder and
+  computes `observation.tactile.latent` the same way (same bits) for datasets and rollouts;
+  tactile_dataset.py: a hand dataset plus those latents, as a derived dataset (stage hand_vla_features).
 """

@@ -5,7 +5,10 @@ write it) is loaded once per process; each tick the env observation becomes the 
 policy was trained on (`pipeline.data.recording.observation_features`, the same code that recorded
 its dataset: hand-only state for a hand policy, [arm | hand] for an arm-hand one), goes through
 the preprocessor, `select_action` (which replans a chunk every `n_action_steps`) and the
-postprocessor. DexGrasp-VLA is the hand case. For pi_uni in both slots, load it once
+postprocessor. A policy that reads `observation.tactile.latent` gets it from the tactile latent step
+in its preprocessor (`pipeline.policies.tactile_features`), the same featurisation that wrote its
+training dataset: the step saved with the checkpoint, or one built from `tactile_encoder` and put
+first. DexGrasp-VLA is the hand case. For pi_uni in both slots, load it once
 (`load_policy`) and wrap that one object in `ArmView` and `HandView`: the two views then share one
 action per observation (the registry factories each load their own wrapper, for one slot).
 """
@@ -22,8 +25,9 @@ import torch
 
 import pipeline.policies.dexvla  # noqa: F401  (registers the dexvla policy type with LeRobot)
 from pipeline.data.recording import observation_features
-from pipeline.data.schema import ACTION, OBS_IMAGES_PREFIX, OBS_STATE, OBS_TACTILE_LATENT, OBS_TACTILE_RAW
+from pipeline.data.schema import ACTION, OBS_IMAGES_PREFIX, OBS_STATE, OBS_TACTILE_LATENT
 from pipeline.errors import ConfigError
+from pipeline.policies.tactile_features import TactileLatentStep, find_step, with_step
 from pipeline.sim.hands.spec import HandSpec
 
 ARM_DOF = 6
@@ -44,18 +48,25 @@ def _load(path: str, mtime_ns: int) -> tuple[Any, Any, Any]:
 class LeRobotPolicy:
     """One LeRobot policy stepping on env observations; `act(obs)` gives its whole action (A,) float64.
 
-    task: the language instruction given with every frame. tactile_encoder: the tactile autoencoder
-    (`TactileEncoder`) when the policy reads `observation.tactile.latent`.
+    task: the language instruction given with every frame. A policy that reads `observation.tactile.latent`
+    needs a `TactileLatentStep` in `preprocessor` (see `load_policy`); the frame then carries the raw
+    taxels, which that step turns into latents.
     """
 
-    def __init__(self, policy: Any, preprocessor: Any, postprocessor: Any, task: str, tactile_encoder: Any = None) -> None:
+    def __init__(self, policy: Any, preprocessor: Any, postprocessor: Any, task: str) -> None:
         self.policy, self.pre, self.post, self.task = policy, preprocessor, postprocessor, task
         features = dict(policy.config.input_features)
         self.cameras = tuple(k.removeprefix(OBS_IMAGES_PREFIX) for k in features if k.startswith(OBS_IMAGES_PREFIX))
         self.keys = tuple(features)
-        if OBS_TACTILE_LATENT in features and tactile_encoder is None:
-            raise ConfigError(f"this policy reads {OBS_TACTILE_LATENT!r}: pass tactile_encoder= (models/tactile_ae/encoder.pt)")
-        self.tactile_encoder = tactile_encoder
+        self.latent_step = find_step(preprocessor)
+        if OBS_TACTILE_LATENT in features and self.latent_step is None:
+            raise ConfigError(
+                f"this policy reads {OBS_TACTILE_LATENT!r} and its preprocessor has no {TactileLatentStep.__name__}: "
+                "pass tactile_encoder= (models/tactile_ae/encoder.pt)"
+            )
+        self.frame_keys = self.keys  # what a frame carries: the inputs, raw taxels in place of the latents the step computes
+        if (step := self.latent_step) is not None and step.latent_key in features:
+            self.frame_keys = tuple(dict.fromkeys([*(k for k in self.keys if k != step.latent_key), step.raw_key]))
         self.action_dim = int(policy.config.output_features[ACTION].shape[0])
         self._generator = torch.Generator()
         self._last: tuple[int, np.ndarray] | None = None
@@ -67,14 +78,23 @@ class LeRobotPolicy:
         if seed is not None:
             self._generator.manual_seed(int(seed))
 
+    def reads_observation(self) -> bool:
+        """Whether the next `act` reads the observation: a chunked policy (DexVLA) reads it only when
+        its queue of planned actions is empty; a rollout renders the cameras only then."""
+        queue = getattr(self.policy, "_action_queue", None)
+        return queue is None or len(queue) == 0
+
     def act(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
         """The policy's (A,) action for this observation, computed once per observation object."""
         if self._last is not None and self._last[0] == id(obs):
             return self._last[1]
-        frame = self._frame(obs)
-        with torch.random.fork_rng(devices=[]):
-            torch.manual_seed(int(torch.randint(0, 2**31 - 1, (1,), generator=self._generator)))
-            action = self.post(self.policy.select_action(self.pre(frame)))
+        if not self.reads_observation():  # the next planned action: no frame to build, no noise to draw
+            action = self.post(self.policy.select_action({}))
+        else:
+            frame = self._frame(obs)
+            with torch.random.fork_rng(devices=[]):
+                torch.manual_seed(int(torch.randint(0, 2**31 - 1, (1,), generator=self._generator)))
+                action = self.post(self.policy.select_action(self.pre(frame)))
         out = action.reshape(-1).detach().cpu().numpy().astype(np.float64)
         self._last = (id(obs), out)
         return out
@@ -82,13 +102,11 @@ class LeRobotPolicy:
     def _frame(self, obs: Mapping[str, np.ndarray]) -> dict[str, Any]:
         arm = "arm_qpos" in obs and int(self.policy.config.input_features[OBS_STATE].shape[0]) == ARM_DOF + len(obs["hand_qpos"])
         features = observation_features(obs, arm=arm, cameras=self.cameras)
-        if OBS_TACTILE_LATENT in self.keys:
-            features[OBS_TACTILE_LATENT] = self.tactile_encoder.encode(np.asarray(features[OBS_TACTILE_RAW], dtype=np.float32))
-        missing = [k for k in self.keys if k not in features]
+        missing = [k for k in self.frame_keys if k not in features]
         if missing:
             raise ConfigError(f"the policy reads {missing}, which the env observation does not give (render the cameras?)")
         frame: dict[str, Any] = {"task": self.task}
-        for k in self.keys:
+        for k in self.frame_keys:
             v = np.asarray(features[k])
             if k.startswith(OBS_IMAGES_PREFIX):  # HWC uint8 -> CHW float in [0, 1], as LeRobot datasets give them
                 frame[k] = torch.from_numpy(np.ascontiguousarray(v.transpose(2, 0, 1))).float() / 255.0
@@ -110,6 +128,9 @@ class HandView:
     def reset(self, seed: int | None = None) -> None:
         self.policy.reset(seed)
 
+    def reads_observation(self) -> bool:
+        return self.policy.reads_observation()
+
     def act(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
         return self.policy.act(obs)[-self.n_hand :]
 
@@ -127,22 +148,34 @@ class ArmView:
     def reset(self, seed: int | None = None) -> None:
         self.policy.reset(seed)
 
+    def reads_observation(self) -> bool:
+        return self.policy.reads_observation()
+
     def act(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
         return self.policy.act(obs)[:ARM_DOF]
 
 
 def load_policy(path: str | Path, task: str, tactile_encoder: str | Path | None = None, seed: int = 0) -> LeRobotPolicy:
-    """The policy saved at `path` (loaded once per process), ready to step; `seed` seeds its noise."""
+    """The policy saved at `path` (loaded once per process), ready to step; `seed` seeds its noise.
+
+    tactile_encoder: the tactile autoencoder checkpoint, for a policy that reads latents and whose
+    preprocessor has no tactile latent step of its own (it is put first). If it has one, a
+    `tactile_encoder` must be the same file (same sha256): a policy never reads another AE's latents.
+    """
     p = Path(path)
     if not (p / "config.json").is_file():
         raise ConfigError(f"{p}: not a LeRobot pretrained_model folder (no config.json); point at a checkpoint's pretrained_model/")
     policy, pre, post = _load(str(p.resolve()), (p / "config.json").stat().st_mtime_ns)
-    encoder = None
-    if tactile_encoder is not None:
-        from pipeline.policies.tactile_ae import TactileEncoder
-
-        encoder = TactileEncoder.load(tactile_encoder)
-    out = LeRobotPolicy(policy, pre, post, task, encoder)
+    if OBS_TACTILE_LATENT in policy.config.input_features and tactile_encoder is not None:
+        step, own = TactileLatentStep.from_checkpoint(tactile_encoder), find_step(pre)
+        if own is None:
+            pre = with_step(pre, step)
+        elif own.checkpoint_sha256 != step.checkpoint_sha256:
+            raise ConfigError(
+                f"{p}: the policy was saved with tactile autoencoder sha256 {own.short_digest}..., "
+                f"{tactile_encoder} is {step.short_digest}...; drop tactile_encoder= or pass the autoencoder it was trained with"
+            )
+    out = LeRobotPolicy(policy, pre, post, task)
     out.reset(seed)
     return out
 

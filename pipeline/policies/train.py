@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import logging
 import math
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +18,7 @@ from lerobot.datasets import EpisodeAwareSampler, compute_sampler_state
 from lerobot.datasets.dataset_metadata import LeRobotDatasetMetadata
 from lerobot.datasets.factory import resolve_delta_timestamps
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
+from lerobot.optim import AdamWConfig
 from lerobot.policies.factory import make_policy, make_pre_post_processors
 from lerobot.policies.pretrained import PreTrainedPolicy
 from lerobot.utils.collate import lerobot_collate_fn
@@ -26,9 +28,13 @@ from safetensors.torch import load_model
 
 import pipeline.policies.dexvla  # noqa: F401  (registers the dexvla policy type)
 from pipeline.artifacts import read_curve, write_curve, write_json
+from pipeline.data.schema import OBS_TACTILE_LATENT
 from pipeline.errors import ConfigError
-from pipeline.policies.dexvla.action_chunks import ActionChunkDataset
+from pipeline.policies.dexvla.action_chunks import ActionChunkDataset, CachedChunkDataset
 from pipeline.policies.dexvla.finetune import InitReport, init_from_base
+from pipeline.policies.frame_cache import FrameCache
+from pipeline.policies.tactile_dataset import featurised_with
+from pipeline.policies.tactile_features import TactileLatentStep, find_step, with_step
 from pipeline.policies.training import run_loop
 from pipeline.seeding import rng
 
@@ -36,6 +42,8 @@ logger = logging.getLogger(__name__)
 CURVE_FILE = "train_curve.csv"
 SUMMARY_FILE = "train_summary.json"
 CURVE_COLUMNS = ("step", "train_loss", "val_loss", "lr")
+KEEP = ("last", "best_val")
+BEST_DIR = "best_val"  # the weights at the lowest validation loss so far (keep="best_val")
 
 
 @dataclass
@@ -49,6 +57,7 @@ class TrainResult:
     val_loss: float | None
     samples_per_s: float  # wall clock, data loading included
     compute_samples_per_s: float  # forward, backward and optimiser step only
+    data_path: str  # decode, frame_cache or image_tokens (see DataPath)
     train_episodes: list[int]
     val_episodes: list[int]
     init: InitReport | None
@@ -73,16 +82,50 @@ def split_episodes(
     return [i for i in range(n_episodes) if i not in set(val)], val
 
 
+@dataclass
+class DataPath:
+    """How samples are read: `decode` (LeRobot decodes images per sample), `frame_cache` (decoded once,
+    memory-mapped) or `image_tokens` (a frozen encoder's tokens, computed once). keys: features the policy reads."""
+
+    name: str
+    keys: list[str]
+    images: dict[str, Any]
+    tokens: dict[str, Any]
+    cache_folder: str | None = None
+    cache_seconds: float = 0.0  # spent building or opening the caches in this run
+
+
+def _chunked(cfg: PreTrainedConfig) -> bool:
+    return cfg.observation_delta_indices is None and cfg.reward_delta_indices is None and bool(cfg.action_delta_indices)
+
+
+def data_path(
+    policy: PreTrainedPolicy, root: Path, frame_cache: bool | str | Path, seed: int, progress: bool
+) -> DataPath:
+    """Decide how `policy` reads the dataset at `root`, building the frame (and token) caches it needs."""
+    keys = list(policy.config.input_features)
+    meta = LeRobotDatasetMetadata(f"local/{root.name}", root=root)
+    cameras = [k for k in keys if k in meta.camera_keys]
+    if frame_cache is False or not cameras or not _chunked(policy.config):
+        return DataPath("decode", keys, {}, {})
+    t0 = time.perf_counter()
+    frames = FrameCache.open(root, cameras, None if frame_cache is True else frame_cache, progress)
+    cache_tokens = getattr(policy, "cache_image_tokens", None)
+    tokens = cache_tokens(frames.arrays, frames.folder, seed, progress) if cache_tokens is not None else {}
+    name = "image_tokens" if tokens else "frame_cache"
+    return DataPath(name, keys, frames.arrays, tokens, str(frames.folder), time.perf_counter() - t0)
+
+
 def _open(
-    repo_id: str, root: Path, episodes: list[int], cfg: PreTrainedConfig
-) -> LeRobotDataset | ActionChunkDataset:
-    """The episodes as training samples: action chunks built in memory when only actions have deltas."""
-    if (
-        cfg.observation_delta_indices is None
-        and cfg.reward_delta_indices is None
-        and cfg.action_delta_indices
-    ):
+    repo_id: str, root: Path, episodes: list[int], cfg: PreTrainedConfig, data: DataPath | None = None,
+    train: bool = True,
+) -> LeRobotDataset | ActionChunkDataset:  # fmt: skip
+    """The episodes as training samples: action chunks built in memory when only actions have deltas;
+    read from the caches of `data` when it has them (random token views for training only)."""
+    if _chunked(cfg):
         frames = LeRobotDataset(repo_id, root=root, episodes=episodes, video_backend="pyav")
+        if data is not None and data.name != "decode":
+            return CachedChunkDataset(frames, cfg.action_delta_indices, data.keys, data.images, data.tokens, random_view=train)
         return ActionChunkDataset(frames, cfg.action_delta_indices)
     deltas = resolve_delta_timestamps(cfg, LeRobotDatasetMetadata(repo_id, root=root))
     return LeRobotDataset(
@@ -114,6 +157,27 @@ def _validate(
     return total / max(count, 1)
 
 
+def _optimizer(optim_cfg: Any, params: Any, device: str | None) -> torch.optim.Optimizer:
+    """The preset's optimiser; AdamW on the CPU as torch's fused kernel (the same update, ~15 % of a step less)."""
+    if type(optim_cfg) is AdamWConfig and torch.device(device or "cpu").type == "cpu":
+        return torch.optim.AdamW(
+            params, lr=optim_cfg.lr, betas=optim_cfg.betas, eps=optim_cfg.eps, weight_decay=optim_cfg.weight_decay, fused=True
+        )
+    return optim_cfg.build(params)
+
+
+def _latent_step(root: Path, tactile_encoder: str | Path | None) -> TactileLatentStep:
+    """The tactile autoencoder step a latent-reading policy saves with it, checked against the dataset's latents."""
+    step = TactileLatentStep.from_checkpoint(tactile_encoder)
+    made_with = featurised_with(root)
+    if made_with != step.checkpoint_sha256:
+        raise ConfigError(
+            f"{root}: its {OBS_TACTILE_LATENT} came from tactile autoencoder {str(made_with)[:12]}, not {tactile_encoder} "
+            f"({step.checkpoint_sha256[:12]}); featurise it again (dvc repro hand_vla_features)"
+        )
+    return step
+
+
 def _save(policy: PreTrainedPolicy, pre: Any, post: Any, directory: Path) -> None:
     policy.save_pretrained(directory)
     pre.save_pretrained(directory)
@@ -137,6 +201,9 @@ def train(
     val_max_batches: int | None = 8,
     num_workers: int = 0,
     progress: bool = True,
+    frame_cache: bool | str | Path = True,
+    keep: str = "last",
+    tactile_encoder: str | Path | None = None,
 ) -> TrainResult:
     """Train a LeRobot policy (built with LeRobot's own make_policy) on a LeRobot dataset.
 
@@ -151,9 +218,22 @@ def train(
         resume: continue from `out_dir/checkpoints/last` (weights, optimiser, scheduler, RNG, data order).
         init_from: SFT from a base checkpoint: matching tensors load, the rest start fresh (see InitReport).
         log_every: steps between curve rows (default steps // 50); each row validates on `val_max_batches`.
+        frame_cache: read images from a frame cache decoded once per dataset version (True: the default
+            cache dir, or a folder) instead of decoding them per sample (False). With a DexVLA config's
+            `freeze_vision`, the frozen encoder's image tokens are cached too and replace the images.
+        keep: "last" (the final weights) or "best_val" (the weights at the curve row with the lowest
+            validation loss: the selection rule of the hand_vla variants; needs val_episodes).
+        tactile_encoder: the tactile autoencoder checkpoint, for a policy that reads
+            `observation.tactile.latent`: the dataset's latents must come from it (its card says), and the
+            saved preprocessor carries it so rollouts compute the same latents from raw taxels. Without
+            it, a rollout must pass `tactile_encoder=` to the LeRobot slot.
     """
     if steps < 1 or batch_size < 1:
         raise ConfigError(f"steps={steps} and batch_size={batch_size} must be >= 1")
+    if keep not in KEEP:
+        raise ConfigError(f"keep={keep!r}; choose one of {KEEP}")
+    if keep == "best_val" and not val_episodes:
+        raise ConfigError("keep='best_val' selects on held-out episodes: set val_episodes")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if isinstance(dataset, LeRobotDataset):
@@ -170,8 +250,10 @@ def train(
     set_seed(seed)
     policy = make_policy(cfg, ds_meta=meta)
     pre, post = make_pre_post_processors(cfg, dataset_stats=meta.stats)
+    if tactile_encoder is not None and OBS_TACTILE_LATENT in policy.config.input_features:
+        pre = with_step(pre, _latent_step(root, tactile_encoder))
     optim_cfg = cfg.get_optimizer_preset()
-    optimizer = optim_cfg.build(policy.get_optim_params())
+    optimizer = _optimizer(optim_cfg, policy.get_optim_params(), cfg.device)
     sched_cfg = cfg.get_scheduler_preset()
     scheduler = sched_cfg.build(optimizer, steps) if sched_cfg is not None else None
 
@@ -189,7 +271,9 @@ def train(
             init.to_json(out / "init_report.json")
     rows = read_curve(out / CURVE_FILE, step) if step else []
 
-    train_ds = _open(repo_id, root, train_eps, cfg)
+    data = data_path(policy, root, frame_cache, seed, progress)
+    logger.info("data path: %s%s", data.name, f" ({data.cache_folder})" if data.cache_folder else "")
+    train_ds = _open(repo_id, root, train_eps, cfg, data)
     sampler = EpisodeAwareSampler(
         meta.episodes["dataset_from_index"],
         meta.episodes["dataset_to_index"],
@@ -212,7 +296,7 @@ def train(
     )
     val_loader = None
     if val_eps:
-        val_ds = _open(repo_id, root, val_eps, cfg)
+        val_ds = _open(repo_id, root, val_eps, cfg, data, train=False)
         val_loader = torch.utils.data.DataLoader(
             val_ds, batch_size=batch_size, shuffle=False, num_workers=num_workers, collate_fn=collate
         )
@@ -230,8 +314,14 @@ def train(
     def loss(batch: dict[str, Any]) -> torch.Tensor:
         return policy.forward(pre(batch))[0]
 
+    best: dict[str, Any] = {"val_loss": math.inf, "step": None}
+    best_dir = out / BEST_DIR
+
     def record(at: int, train_loss: float) -> dict[str, float | int | None]:
         val = _validate(policy, pre, val_loader, seed, val_max_batches) if val_loader is not None else None
+        if keep == "best_val" and val is not None and val < best["val_loss"]:
+            best.update(val_loss=val, step=at)
+            _save(policy, pre, post, best_dir)
         return {"step": at, "train_loss": train_loss, "val_loss": val, "lr": optimizer.param_groups[0]["lr"]}
 
     def after(at: int) -> None:
@@ -248,6 +338,8 @@ def train(
 
     checkpoint(step)
     final_dir = out / PRETRAINED_MODEL_DIR
+    if keep == "best_val" and best["step"] is not None:
+        load_model(policy, str(best_dir / "model.safetensors"))  # the selected weights, for the final validation
     _save(policy, pre, post, final_dir)
     val_loss = _validate(policy, pre, val_loader, seed, None) if val_loader is not None else None
     train_loss = rows[-1]["train_loss"] if rows else math.nan
@@ -259,6 +351,7 @@ def train(
         val_loss,
         loop.samples_per_s,
         loop.compute_samples_per_s,
+        data.name,
         train_eps,
         val_eps,
         init,
@@ -272,11 +365,16 @@ def train(
         "val_loss": val_loss,
         "samples_per_s": result.samples_per_s,
         "compute_samples_per_s": result.compute_samples_per_s,
+        "data_path": data.name,
+        "cache_seconds": data.cache_seconds,
         "torch_threads": torch.get_num_threads(),
         "n_parameters": sum(p.numel() for p in policy.parameters()),
         "train_episodes": train_eps,
         "val_episodes": val_eps,
         "init_from": None if init is None else init.base,
+        "keep": keep,
+        "kept_step": best["step"] if keep == "best_val" else step,
+        "tactile_encoder_sha256": (find_step(pre).checkpoint_sha256 if find_step(pre) is not None else None),
     }
     write_json(out / SUMMARY_FILE, summary)
     return result

@@ -100,6 +100,21 @@ def _teleop_success(variant: str) -> Callable[[Reports], Ours | None]:
     return source
 
 
+def _hand_vla(policy: str, protocol: str, split: str | None = None) -> Callable[[Reports], Ours | None]:
+    """A policy's paired trials on one protocol of hand_vla_eval (all splits, or one)."""
+
+    def source(reports: Reports) -> Ours | None:
+        r = reports.get("hand_vla_eval")
+        if not r:
+            return None
+        trials = {(t["split"], t["trial"]): bool(t["success"]) for t in r["trials"]
+                  if t["policy"] == policy and t["protocol"] == protocol and split in (None, t["split"])}  # fmt: skip
+        init = "trained from scratch (no base model yet)" if "scratch" in r.get("init", "scratch") else "SFT from the base model"
+        return Ours.rate(trials, f"handheld, {SIMULATED}; {init}") if trials else None
+
+    return source
+
+
 def _grasp_check(reports: Reports) -> Ours | None:
     r = reports.get("grasp_check")
     return Ours.rate({o["name"]: bool(o["held"]) for o in r["objects"]}, "scripted lift-and-hold, one trial per object") if r else None
@@ -107,10 +122,12 @@ def _grasp_check(reports: Reports) -> Ours | None:
 
 _P = PaperRow
 PAPER_ROWS: tuple[PaperRow, ...] = (
-    _P("dexgrasp_vla", "clutter", "DexGrasp-VLA, overall", 95.5, "%", "dexgrasp_vla_eval"),
-    _P("occlusion", "pi_hand_origin", "pi_hand-origin (from pi_0)", 21.0, "%", "occlusion_eval"),
-    _P("occlusion", "force", "force tactile f_tac-f", 70.0, "%", "occlusion_eval", compare_to="pi_hand_origin"),
-    _P("occlusion", "force_spatial", "force + spatial tactile f_tac-f + f_tac-s", 90.0, "%", "occlusion_eval", compare_to="force"),
+    _P("dexgrasp_vla", "clutter", "DexGrasp-VLA, overall", 95.5, "%", "hand_vla_eval", _hand_vla("vla_force_spatial", "clutter")),
+    _P("occlusion", "pi_hand_origin", "pi_hand-origin (from pi_0)", 21.0, "%", "hand_vla_eval", _hand_vla("vla_none", "occlusion")),
+    _P("occlusion", "force", "force tactile f_tac-f", 70.0, "%", "hand_vla_eval", _hand_vla("vla_force", "occlusion"),
+       compare_to="pi_hand_origin"),
+    _P("occlusion", "force_spatial", "force + spatial tactile f_tac-f + f_tac-s", 90.0, "%", "hand_vla_eval",
+       _hand_vla("vla_force_spatial", "occlusion"), compare_to="force"),
     _P("pi_uni", "overall", "pi_uni, all 50 objects", 88.7, "%", "pi_uni_eval"),
     _P("pi_uni", "seen", "pi_uni, seen objects", 91.7, "%", "pi_uni_eval"),
     _P("pi_uni", "unseen", "pi_uni, unseen objects", 85.6, "%", "pi_uni_eval"),
@@ -151,4 +168,10 @@ PIPELINE_ROWS: tuple[PaperRow, ...] = (
     _P("pipeline", "teleop_shared", "pick-and-place, shared autonomy (force-adaptive copilot)", None, "%", "teleop_demo",
        _teleop_success("shared")),
     _P("pipeline", "teleop_full", "pick-and-place, full teleoperation", None, "%", "teleop_demo", _teleop_success("full")),
+    _P("pipeline", "dexgrasp_vla_hand_train", "DexGrasp-VLA (force + spatial), clutter, hand_train objects", None, "%", "hand_vla_eval",
+       _hand_vla("vla_force_spatial", "clutter", "hand_train")),
+    _P("pipeline", "dexgrasp_vla_unseen", "DexGrasp-VLA (force + spatial), clutter, unseen objects", None, "%", "hand_vla_eval",
+       _hand_vla("vla_force_spatial", "clutter", "unseen")),
+    _P("pipeline", "lstm_clutter", "LSTM expert in clutter (triggered at the pre-grasp)", None, "%", "hand_vla_eval",
+       _hand_vla("lstm", "clutter")),
 )  # fmt: skip

@@ -36,3 +36,40 @@ class CameraRig:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None  # type: ignore[assignment]
+
+
+def project(model: mujoco.MjModel, data: mujoco.MjData, camera: str, points: np.ndarray, height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Where world points land in a camera's (height, width) image, by MuJoCo's pinhole model.
+
+    points (N, 3) m -> (N, 2) normalised image coordinates (x right, y up; 0 at the image centre,
+    +-1 at its edges, beyond 1 outside) and (N,) depth along the optical axis, m (<= 0: behind the
+    camera, where the coordinates mean nothing). Uses the camera pose of the last mj_forward/mj_step.
+    """
+    cam = model.camera(camera).id
+    local = (np.atleast_2d(points) - data.cam_xpos[cam]) @ data.cam_xmat[cam].reshape(3, 3)  # camera frame, looks along -z
+    depth = -local[:, 2]
+    half_h = np.tan(np.radians(model.cam_fovy[cam]) / 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = local[:, :2] / depth[:, None] / np.array([half_h * width / height, half_h])
+    return xy, depth
+
+
+class SegmentationRig:
+    """Which pixels of a camera's image show a given body (MuJoCo's segmentation rendering)."""
+
+    def __init__(self, model: mujoco.MjModel, height: int, width: int) -> None:
+        self.model = model
+        self._renderer = mujoco.Renderer(model, height, width)
+        self._renderer.enable_segmentation_rendering()
+
+    def mask(self, data: mujoco.MjData, camera: str, body: str) -> np.ndarray:
+        """(H, W) bool: pixels where one of `body`'s geoms is the nearest surface (occlusion included)."""
+        self._renderer.update_scene(data, camera=camera)
+        seg = self._renderer.render()  # (H, W, 2): object id, object type
+        geoms = np.flatnonzero(self.model.geom_bodyid == self.model.body(body).id)
+        return np.isin(seg[..., 0], geoms) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None  # type: ignore[assignment]

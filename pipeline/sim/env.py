@@ -50,6 +50,7 @@ class EnvOptions:
     split: str = "hand_train"  # objects are drawn from this split when not named
     n_objects: int = 1
     occlusion: tuple[float, float] | None = None  # images blacked out for t in [start, end) s
+    object_load: tuple[float, float, float] | None = None  # (start, end, fraction): a downward pull of fraction x its weight on the target for t in [start, end) s
     max_time_s: float = 20.0
 
 
@@ -85,6 +86,9 @@ class DexEnv(gym.Env):
         self.data: mujoco.MjData | None = None
         self._cameras = None
         self.layout: SceneLayout | None = None
+        # False skips rendering for the next observations (their images are black): a rollout sets it
+        # on ticks where no policy reads the cameras, e.g. while a VLA executes a planned chunk
+        self.render_images = True
 
     # ------------------------------------------------------------ episode
 
@@ -126,6 +130,7 @@ class DexEnv(gym.Env):
             if pose is not None and np.linalg.norm(pose[3:]) > 1e-9:
                 d.mocap_pos[self._mocap] = pose[:3]
                 d.mocap_quat[self._mocap] = pose[3:] / np.linalg.norm(pose[3:])
+        self._apply_load()
         # a (k, 6) arm stream (e.g. a 90 Hz teleop command stream inside this 30 Hz tick) is applied
         # in k even groups of physics substeps, each target rate-limited to the UR3e joint speeds
         groups = np.array_split(np.arange(self.sim.substeps), len(arm_stream))
@@ -196,6 +201,18 @@ class DexEnv(gym.Env):
 
             self._cameras = CameraRig(m, self.sim.cameras, self.sim.image_height, self.sim.image_width, self.sim.shadows)
 
+    def _apply_load(self) -> None:
+        """The `object_load` option: an external downward force on the target while its window is open."""
+        load = self.options.object_load
+        if load is None:
+            return
+        start, end, fraction = load
+        body = self._objects[0]
+        weight = float(self.model.body_subtreemass[body]) * -float(self.model.opt.gravity[2])
+        self.data.xfrc_applied[body, :] = 0.0
+        if start <= self.time < end:
+            self.data.xfrc_applied[body, 2] = -fraction * weight
+
     def _joint_range(self, joint: str) -> tuple[float, float]:
         return joint_range(self.hand, joint.removeprefix("hand/"))
 
@@ -217,7 +234,7 @@ class DexEnv(gym.Env):
         if self._cameras is not None:
             occ = self.options.occlusion
             occluded = occ is not None and occ[0] <= self.time < occ[1]
-            images = self._cameras.blank() if occluded else self._cameras.render(d)
+            images = self._cameras.blank() if occluded or not self.render_images else self._cameras.render(d)
             for cam, img in images.items():
                 obs[f"image_{cam}"] = img
         return obs

@@ -16,6 +16,17 @@ PREFIX = "hand/"
 BASE_BODY = PREFIX + "base"
 PALM_GEOM = PREFIX + "palm"
 WRIST_CAMERA = "wrist"
+# The wrist camera: a RealSense D405 (87 x 58 deg; the 4:3 image is its 58 deg-high centre crop) on a
+# bracket at the wrist, looking along the palm at the space between the thumb and the fingers where a
+# top-down pre-grasp puts the object (grasp_planner.top_down_pregrasp: 4-8 cm under the palm face,
+# 4.5-8 cm from the wrist). Hand frame (hands/xhand_constants.py): +x thumb, +y palmar, +z fingers.
+# Its axis meets the palm normal through the grasp region 8.5 cm under the palm face, a little past
+# the object at the pre-grasp, so the object is nearest the image centre over the last centimetres
+# of an approach and stays in view from farther away. Checked by tests/sim/test_wrist_camera.py;
+# docs/sim.md ("The wrist camera") has the numbers.
+WRIST_CAMERA_FOVY_DEG = 58.0
+WRIST_CAMERA_EYE = (0.01, 0.005, 0.065)  # m outside the palm's little-finger edge, below its palmar face, behind the wrist
+WRIST_CAMERA_AIM = (0.085, 0.065)  # m below the palmar face, from the wrist along the fingers (on the hand's mid-plane)
 
 
 def hand_spec(name: str) -> HandSpec:
@@ -72,9 +83,8 @@ def add_hand(
         rgba=[0.2, 0.2, 0.22, 1],
         **HAND_CONTACT,
     )
-    # Wrist camera (D405-like, 87 x 58 deg): on a bracket at the wrist's little-finger side, looking
-    # across the palm at the grasp region.
-    _add_wrist_camera(base, hand)
+    eye, quat = wrist_camera_pose(hand)
+    base.add_camera(name=WRIST_CAMERA, pos=list(eye), quat=list(quat), fovy=WRIST_CAMERA_FOVY_DEG)
     for finger in hand.fingers:
         body = base
         for i, seg in enumerate(finger.segments):
@@ -132,11 +142,19 @@ def joint_range(hand: HandSpec, joint: str) -> tuple[float, float]:
     raise UnknownNameError("hand joint", joint, [j.name for f in hand.fingers for s in f.segments for j in s.joints])
 
 
-def _add_wrist_camera(base: mujoco.MjsBody, hand: HandSpec) -> None:
-    hx, hy, hz = hand.palm_half_size
-    eye = np.array([-hx - 0.02, hy + 0.025, -0.01])
-    target = np.array([0.0, hy + 0.045, 0.08])
-    base.add_camera(name=WRIST_CAMERA, pos=list(eye), quat=list(look_at_quat(eye, target, up=(0, -1, 0))), fovy=58.0)
+def wrist_camera_pose(hand: HandSpec) -> tuple[np.ndarray, np.ndarray]:
+    """(eye (3,) m, quat (4,)) of the wrist camera in the hand base frame (see WRIST_CAMERA_*).
+
+    The camera looks at the aim point; its image's long axis lies in the plane through the eye and
+    the palm normal at the aim point, so an approach along the palm normal moves the object along
+    the wider field of view (73 deg) rather than the narrower (58 deg).
+    """
+    hx, hy, _ = hand.palm_half_size
+    out, below, back = WRIST_CAMERA_EYE
+    eye = np.array([-hx - out, hy + below, -back])
+    aim = np.array([0.0, hy + WRIST_CAMERA_AIM[0], WRIST_CAMERA_AIM[1]])
+    up = np.cross(aim - eye, (0.0, 1.0, 0.0))  # image up: normal to that plane, toward the little finger
+    return eye, look_at_quat(eye, aim, up)
 
 
 def look_at_quat(eye: Sequence[float], target: Sequence[float], up: Sequence[float] = (0, 0, 1)) -> np.ndarray:

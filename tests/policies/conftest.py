@@ -40,6 +40,15 @@ TINY: dict[str, Any] = dict(
 )
 
 
+@pytest.fixture(scope="session", autouse=True)
+def frame_cache_dir(tmp_path_factory: pytest.TempPathFactory):
+    """pipeline.policies.train caches decoded frames; keep the tests' caches out of ~/.cache."""
+    with pytest.MonkeyPatch.context() as mp:
+        path = tmp_path_factory.mktemp("cache")
+        mp.setenv("DEXCOPILOT_CACHE_DIR", str(path))
+        yield path
+
+
 @pytest.fixture
 def tiny() -> Callable[..., DexVLAConfig]:
     """DexVLAConfig at test size; keyword overrides win."""

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import pytest
 import torch
 from dexvla_helpers import policy_features, random_batch
 from lerobot.configs import FeatureType, PolicyFeature
 from torch import nn
 
-from pipeline.policies.dexvla import DexVLAPolicy
+from pipeline.policies.dexvla import DexVLAPolicy, flow_matching
 
 H, A = 4, 2
 
@@ -68,11 +69,17 @@ def test_inference_integrates_k_euler_steps_and_replans_every_n_actions(tiny) ->
             n_action_steps=4,
         )
     )
-    expert_calls = []
-    policy.model.action_expert.register_forward_hook(lambda *_: expert_calls.append(1))
+    expert_calls = []  # reference path: one velocity v_t per Euler step
+    policy.model.action_expert.action_out_proj.register_forward_hook(lambda *_: expert_calls.append(1))
     batch = random_batch(policy.config, 1)
-    policy.predict_action_chunk(batch)
+    policy.predict_action_chunk(batch, reference=True)
     assert len(expert_calls) == 7
+    layer_steps = []  # optimised path: each expert layer once per Euler step
+    original_step = flow_matching._LayerWeights.step
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(flow_matching._LayerWeights, "step", lambda self, *a: layer_steps.append(1) or original_step(self, *a))
+        policy.predict_action_chunk(batch)
+    assert len(layer_steps) == 7 * policy.config.n_expert_layers
 
     chunks = []
     original = policy.predict_action_chunk

@@ -200,3 +200,20 @@ def test_in_memory_action_chunks_equal_lerobot_delta_timestamps(tiny, armhand_da
         assert torch.equal(a["action"], b["action"]) and torch.equal(a["action_is_pad"], b["action_is_pad"])
         assert torch.equal(a["observation.state"], b["observation.state"]) and a["task"] == b["task"]
     assert fast[47]["action_is_pad"].sum() == 9
+
+
+def test_best_validation_loss_is_kept_not_the_last(tiny, hand_dataset, tmp_path) -> None:
+    """The hand_vla selection rule: the weights at the lowest validation loss of the curve are the model.
+    A learning rate far too high makes the last row worse than an earlier one."""
+    config = tiny(tactile="force", cameras=["wrist"], optimizer_lr=3e-1, scheduler_warmup_steps=0)
+    result = train(config, hand_dataset, tmp_path / "run", steps=24, batch_size=12, val_episodes=1, log_every=4,
+                   keep="best_val", val_max_batches=None, progress=False)  # fmt: skip
+    rows = _curve(tmp_path / "run")
+    best = min(rows, key=lambda r: float(r["val_loss"]))
+    summary = json.loads((tmp_path / "run" / "train_summary.json").read_text())
+    assert summary["keep"] == "best_val" and summary["kept_step"] == int(best["step"])
+    assert result.val_loss == pytest.approx(float(best["val_loss"]), rel=1e-4)
+    best_weights = load_file(str(tmp_path / "run" / "best_val" / "model.safetensors"))
+    assert all(torch.equal(best_weights[k], v) for k, v in _weights(tmp_path / "run").items())
+    with pytest.raises(ConfigError, match="val_episodes"):
+        train(config, hand_dataset, tmp_path / "r2", steps=2, keep="best_val", progress=False)

@@ -5,6 +5,8 @@ Importing this package registers the `dexvla` policy type with LeRobot, so `make
 --policy.type=dexvla --policy.discover_packages_path=pipeline.policies.dexvla` all find it.
 """
 
+import pipeline.policies.tactile_features  # noqa: F401  (registers the tactile-latent processor step a checkpoint may carry)
+
 from .configuration_dexvla import DexVLAConfig
 from .features import ArmHandSplit, MissingFeatureError
 from .language import InstructionTokenizer

@@ -20,6 +20,8 @@ from .features import (
 )
 from .language import InstructionTokenizer
 
+TRAIN_AUTOCAST = ("off", "bf16", "auto")
+
 
 @PreTrainedConfig.register_subclass("dexvla")
 @dataclass
@@ -62,6 +64,17 @@ class DexVLAConfig(PreTrainedConfig):
         enhancement_hidden_dim: hidden width of E_arm, E_hand and the auxiliary heads.
         action_feature_names: names of the action dims; `arm.*` / `hand.*` give the split. Filled from the
             dataset by make_policy and by pipeline.policies.train.
+
+    Training speed (docs/policy.md, "Training speed"):
+        freeze_vision: the camera encoders are frozen (no gradient, not in the optimiser); the trunk,
+            tactile routing, language/state/tactile encoders, enhancement and action expert train.
+            pipeline.policies.train then computes each frame's image tokens once (per dataset version x
+            encoder weights) and trains on them instead of images: the SFT path.
+        vision_token_views: views cached per frame under freeze_vision: view 0 is the recorded frame,
+            views 1.. the training augmentation (random shift, colour jitter) drawn once from the seed;
+            a training sample reads one view at random, validation view 0. 1 = no augmentation.
+        train_autocast: "off", "bf16" (forward under bfloat16 autocast in training) or "auto" (bf16
+            where the CPU has bf16 units, AVX512-BF16 or AMX; off elsewhere). Inference stays float32.
 
     Training presets (used by lerobot-train and pipeline.policies.train): optimizer_*, scheduler_*.
     """
@@ -119,6 +132,11 @@ class DexVLAConfig(PreTrainedConfig):
     enhancement_hidden_dim: int = 256
     action_feature_names: list[str] | None = None
 
+    # Training speed.
+    freeze_vision: bool = False
+    vision_token_views: int = 4
+    train_autocast: str = "off"
+
     # Training presets.
     optimizer_lr: float = 3e-4
     optimizer_betas: tuple[float, float] = (0.9, 0.95)
@@ -152,6 +170,10 @@ class DexVLAConfig(PreTrainedConfig):
             raise ConfigError("vision_token_grid must be [rows, cols] and vision_channels non-empty")
         if self.enhancement_lambda < 0:
             raise ConfigError(f"enhancement_lambda={self.enhancement_lambda} must be >= 0")
+        if self.vision_token_views < 1:
+            raise ConfigError(f"vision_token_views={self.vision_token_views} must be >= 1 (view 0 is the recorded frame)")
+        if self.train_autocast not in TRAIN_AUTOCAST:
+            raise ConfigError(f"train_autocast={self.train_autocast!r}; choose one of {TRAIN_AUTOCAST}")
         if self.tokenizer_max_length < 2:
             raise ConfigError("tokenizer_max_length must leave room for BOS and EOS (>= 2)")
         if self.language_vocab_size is None:

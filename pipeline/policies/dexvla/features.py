@@ -13,6 +13,7 @@ from pipeline.errors import ConfigError
 
 TACTILE_INPUTS = ("none", "force", "force_spatial")
 TACTILE_ROUTINGS = ("uniform", "phase_gated")
+IMAGE_TOKENS_PREFIX = "observation.image_tokens."
 
 
 class MissingFeatureError(ConfigError, KeyError):
@@ -30,6 +31,11 @@ def camera_key(camera: str) -> str:
 def camera_name(key: str) -> str:
     """`observation.images.wrist` -> `wrist` (usable as an nn.ModuleDict key: no dots)."""
     return key.removeprefix(f"{OBS_IMAGES}.").replace(".", "_")
+
+
+def image_tokens_key(key: str) -> str:
+    """`observation.images.wrist` -> `observation.image_tokens.wrist`: the frozen encoder's cached tokens of that camera."""
+    return f"{IMAGE_TOKENS_PREFIX}{camera_name(key)}"
 
 
 def _listing(keys: Iterable[str]) -> str:

@@ -68,6 +68,69 @@ class ActionExpert(nn.Module):
         )
         return self.action_out_proj(self.transformer(tokens, memory_kv=memory_kv, memory_bias=memory_bias))
 
+    def integrate(self, noise: Tensor, memory_kv: list[KeyValue], memory_bias: Tensor, num_steps: int) -> Tensor:
+        """`num_steps` Euler steps from noise (t = 1) to actions (t = 0): the same function as
+        `euler_integrate(forward)`, with everything that does not depend on x_t computed once per chunk.
+
+        The time term of every step (one matmul for all K), the biases that fold into it (action_in_proj,
+        action_time_mlp_out + position embedding), the attention bias over [memory; own keys] (none when
+        every key has weight 1) and the transposed weights are made once per chunk; the K steps then run
+        the expert's blocks as plain tensor ops (`_LayerWeights`, no dropout: inference only). Equal to the
+        reference within float rounding (summation order); tests/policies/test_frame_cache.py checks it.
+        """
+        b, h, _ = noise.shape
+        dt = -1.0 / num_steps
+        times = torch.tensor([1.0 + k * dt for k in range(num_steps)], dtype=torch.float32, device=noise.device)
+        step_bias = self.time_mlp_in(sinusoidal_embedding(times, self.time_frequencies)) + self.action_in_proj.bias  # (K, D)
+        token_bias = (self.position_embedding[0, :h] + self.action_time_mlp_out.bias).repeat(b, 1)  # (B * H, D)
+        # Every key of weight 1 (no padding, uniform tactile: a rollout's usual case): no bias to add at all.
+        scores_bias = None if not memory_bias.any() else torch.cat([memory_bias, memory_bias.new_zeros(b, h)], dim=1)
+        mask = None if scores_bias is None else scores_bias[:, None, None, :]
+        w_in, w_out = _t(self.action_in_proj.weight), _t(self.action_time_mlp_out.weight)
+        layers = [_LayerWeights(layer) for layer in self.transformer.layers]
+        final, out = self.transformer.final_norm, self.action_out_proj
+        w_final_out = _t(out.weight)
+        x_t = noise
+        for k in range(num_steps):
+            hidden = torch.matmul(x_t, w_in) + step_bias[k]
+            x = torch.addmm(token_bias, nn.functional.silu(hidden).view(b * h, -1), w_out)  # (B * H, D)
+            for weights, kv in zip(layers, memory_kv, strict=True):
+                x = weights.step(x, b, h, kv, mask)
+            x = nn.functional.layer_norm(x, final.normalized_shape, final.weight, final.bias, final.eps)
+            x_t = x_t + dt * torch.addmm(out.bias, x, w_final_out).view(b, h, -1)
+        return x_t
+
+
+def _t(weight: Tensor) -> Tensor:
+    """A Linear's weight (out, in) as a contiguous (in, out) matrix: addmm runs ~25 % faster on small inputs."""
+    return weight.t().contiguous()
+
+
+class _LayerWeights:
+    """One TransformerBlock with memory, inference only, as plain tensor ops on (B * L, D) rows: the
+    block's own forward (pre-norm attention over [memory; own keys], then the MLP) without module calls."""
+
+    def __init__(self, layer: nn.Module) -> None:
+        attn, mlp = layer.attn, layer.mlp
+        self.norms = (layer.attn_norm, layer.mlp_norm)
+        self.qkv = (attn.qkv_proj.bias, _t(attn.qkv_proj.weight))
+        self.out = (attn.out_proj.bias, _t(attn.out_proj.weight))
+        self.fc1 = (mlp[0].bias, _t(mlp[0].weight))
+        self.fc2 = (mlp[3].bias, _t(mlp[3].weight))
+        self.n_heads = attn.n_heads
+
+    def step(self, x: Tensor, b: int, length: int, kv: KeyValue, mask: Tensor | None) -> Tensor:
+        """x: (B * L, D) -> (B * L, D); kv: the layer's memory keys/values; mask: (B, 1, 1, S + L) or None."""
+        d = x.shape[-1]
+        n1, n2 = self.norms
+        a = nn.functional.layer_norm(x, n1.normalized_shape, n1.weight, n1.bias, n1.eps)
+        q, k, v = torch.addmm(self.qkv[0], a, self.qkv[1]).view(b, length, 3, self.n_heads, -1).permute(2, 0, 3, 1, 4)
+        k, v = torch.cat([kv[0], k], dim=2), torch.cat([kv[1], v], dim=2)
+        attended = nn.functional.scaled_dot_product_attention(q, k, v, attn_mask=mask)
+        x = torch.addmm(x, attended.transpose(1, 2).reshape(b * length, d), self.out[1]) + self.out[0]
+        a = nn.functional.layer_norm(x, n2.normalized_shape, n2.weight, n2.bias, n2.eps)
+        return torch.addmm(x, nn.functional.gelu(torch.addmm(self.fc1[0], a, self.fc1[1])), self.fc2[1]) + self.fc2[0]
+
 
 class FlowMatching:
     """Training target and sampler for x_t = t * noise + (1 - t) * actions, t ~ Beta(alpha, beta) * scale + offset.
@@ -105,8 +168,15 @@ class FlowMatching:
 
     @staticmethod
     def sample(
-        expert: ActionExpert, memory: Tensor, memory_bias: Tensor, noise: Tensor, num_steps: int
-    ) -> Tensor:
-        """noise: (B, H, A) ~ N(0, I) -> actions (B, H, A) after `num_steps` Euler steps."""
+        expert: ActionExpert, memory: Tensor, memory_bias: Tensor, noise: Tensor, num_steps: int,
+        reference: bool = False,
+    ) -> Tensor:  # fmt: skip
+        """noise: (B, H, A) ~ N(0, I) -> actions (B, H, A) after `num_steps` Euler steps.
+
+        reference=True runs LeRobot's `euler_integrate` over the expert's forward (the training-time
+        function), the definition `ActionExpert.integrate` is checked and benchmarked against.
+        """
         memory_kv = expert.memory_kv(memory, memory_bias)  # the observation is fixed over the K steps
-        return euler_integrate(lambda x_t, t: expert(x_t, t, memory_kv, memory_bias), noise, num_steps)
+        if reference:
+            return euler_integrate(lambda x_t, t: expert(x_t, t, memory_kv, memory_bias), noise, num_steps)
+        return expert.integrate(noise, memory_kv, memory_bias, num_steps)

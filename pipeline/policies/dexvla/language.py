@@ -29,6 +29,7 @@ class InstructionTokenizer:
             raise ValueError("vocabulary has duplicate words")
         self.words: tuple[str, ...] = tuple(words)
         self._ids = {w: WORD_OFFSET + i for i, w in enumerate(self.words)}
+        self._encoded: dict[str, list[int]] = {}  # a rollout sends the same instruction every tick
 
     @classmethod
     def from_vocab_text(cls, text: str) -> InstructionTokenizer:
@@ -69,7 +70,11 @@ class InstructionTokenizer:
         """
         tokens = torch.full((len(texts), max_length), PAD_ID, dtype=torch.long)
         for row, text in enumerate(texts):
-            ids = self.encode(text)
+            ids = self._encoded.get(text)
+            if ids is None:
+                ids = self.encode(text)
+                if len(self._encoded) < 4096:  # bounded: datasets carry a few hundred instructions
+                    self._encoded[text] = ids
             if len(ids) > max_length:  # keep the end marker so the encoder sees where text stops
                 ids = ids[: max_length - 1] + [EOS_ID]
             tokens[row, : len(ids)] = torch.tensor(ids, dtype=torch.long)

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -13,10 +16,11 @@ from torch import Tensor, nn
 
 from .configuration_dexvla import DexVLAConfig
 from .enhancement import ArmHandFeatureEnhancement, EnhancedFeatures, masked_mean
-from .features import camera_name, check_batch
+from .features import camera_name, check_batch, image_tokens_key
 from .flow_matching import ActionExpert, FlowMatching
 from .language import InstructionEncoder
 from .tactile_routing import TactileRouting, TactileTokenEncoder
+from .token_cache import cached_tokens
 from .transformer import Transformer, padding_bias
 from .vision import CameraEncoder, ImageAugmentation
 
@@ -31,6 +35,18 @@ class Conditioning:
     z_share: Tensor
     tactile_gate: Tensor | None
     enhanced: EnhancedFeatures | None
+
+
+def trim_padding(tokens: Tensor, mask: Tensor) -> tuple[Tensor, Tensor]:
+    """Drop trailing columns that are padding in every row: (B, L) -> (B, L') with L' the longest instruction.
+
+    Padding keys carry weight 0 (log-weight -inf) in every attention and pooling, so no output changes;
+    the trunk just stops computing tokens nobody reads (16 -> 5..12 language tokens for typical instructions).
+    """
+    if mask.all():
+        return tokens, mask
+    length = max(1, int(mask.any(0).nonzero().max()) + 1) if mask.any() else 1
+    return tokens[:, :length], mask[:, :length]
 
 
 class DexVLAModel(nn.Module):
@@ -108,6 +124,20 @@ class DexVLAModel(nn.Module):
         lang = (OBS_LANGUAGE_TOKENS, OBS_LANGUAGE_ATTENTION_MASK) if self.inputs.use_language else ()
         return self.inputs.keys + lang
 
+    def _expected_in(self, batch: dict[str, Tensor]) -> tuple[str, ...]:
+        """expected_keys, a camera's cached tokens standing in for its image where the batch has them."""
+        return tuple(
+            image_tokens_key(k) if k in self.inputs.image_keys and image_tokens_key(k) in batch else k
+            for k in self.expected_keys
+        )
+
+    def image_tokens(self, key: str, batch: dict[str, Tensor]) -> Tensor:
+        """(B, n_tokens, D) tokens of camera `key`: cached ones from the batch (frozen encoder), else encoded."""
+        cached = batch.get(image_tokens_key(key))
+        if cached is not None:
+            return cached.to(torch.float32)
+        return self.camera_encoders[camera_name(key)](self.augmentation(batch[key].to(torch.float32)))
+
     def tactile_gate(self, batch: dict[str, Tensor]) -> Tensor | None:
         """The routing gate g (B,) for a normalised batch: 1 under uniform routing, None without tactile."""
         if self.tactile_routing is None:
@@ -115,9 +145,13 @@ class DexVLAModel(nn.Module):
         state = batch[self.inputs.state_key] if self.inputs.state_key else None
         return self.tactile_routing(batch[self.inputs.tactile_force_key], state)[1]
 
-    def embed_prefix(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor, Tensor | None]:
-        """Observation tokens in order images, language, state, tactile: (B, N, D), key bias (B, N), gate (B,)."""
-        check_batch(batch, self.expected_keys)
+    def embed_prefix(
+        self, batch: dict[str, Tensor], trim_language: bool = True
+    ) -> tuple[Tensor, Tensor, Tensor | None]:
+        """Observation tokens in order images, language, state, tactile: (B, N, D), key bias (B, N), gate (B,).
+
+        trim_language: drop language padding columns no row uses (see trim_padding; outputs unchanged)."""
+        check_batch(batch, self._expected_in(batch))
         tokens: list[Tensor] = []
         biases: list[Tensor] = []
 
@@ -126,13 +160,12 @@ class DexVLAModel(nn.Module):
             biases.append(t.new_zeros(t.shape[:2]) if bias is None else bias)
 
         for key in self.inputs.image_keys:
-            images = self.augmentation(batch[key].to(torch.float32))
-            add(self.camera_encoders[camera_name(key)](images))
+            add(self.image_tokens(key, batch))
         if self.language_encoder is not None:
-            add(
-                self.language_encoder(batch[OBS_LANGUAGE_TOKENS]),
-                padding_bias(batch[OBS_LANGUAGE_ATTENTION_MASK].bool()),
-            )
+            lang, mask = batch[OBS_LANGUAGE_TOKENS], batch[OBS_LANGUAGE_ATTENTION_MASK].bool()
+            if trim_language:
+                lang, mask = trim_padding(lang, mask)
+            add(self.language_encoder(lang), padding_bias(mask))
         state = batch[self.inputs.state_key] if self.inputs.state_key else None
         if self.state_proj is not None and state is not None:
             add(self.state_proj(state)[:, None])
@@ -144,9 +177,9 @@ class DexVLAModel(nn.Module):
             add(self.tactile_encoder(force, latent), tactile_bias)
         return torch.cat(tokens, dim=1), torch.cat(biases, dim=1), gate
 
-    def encode(self, batch: dict[str, Tensor]) -> Conditioning:
+    def encode(self, batch: dict[str, Tensor], trim_language: bool = True) -> Conditioning:
         """Observation -> z_share (trunk) -> z_fused (enhancement, if on) -> expert memory."""
-        prefix, key_bias, gate = self.embed_prefix(batch)
+        prefix, key_bias, gate = self.embed_prefix(batch, trim_language)
         z_share = self.trunk(prefix, key_bias=key_bias)
         enhanced = (
             self.feature_enhancement(z_share, key_bias) if self.feature_enhancement is not None else None
@@ -187,10 +220,13 @@ class DexVLAModel(nn.Module):
 
     @torch.inference_mode()
     def sample_actions(
-        self, batch: dict[str, Tensor], noise: Tensor | None = None
+        self, batch: dict[str, Tensor], noise: Tensor | None = None, reference: bool = False
     ) -> tuple[Tensor, Tensor | None]:
-        """Normalised action chunk (B, H, A) integrated from `noise` (B, H, A), and the tactile gate (B,)."""
-        cond = self.encode(batch)
+        """Normalised action chunk (B, H, A) integrated from `noise` (B, H, A), and the tactile gate (B,).
+
+        reference=True: the unoptimised path (language padding kept, LeRobot's Euler loop over the
+        expert's forward), same outputs within float rounding; for tests and benchmarks."""
+        cond = self.encode(batch, trim_language=not reference)
         b = cond.memory.shape[0]
         shape = (b, self.config.chunk_size, self.config.action_dim)
         if noise is None:
@@ -198,9 +234,25 @@ class DexVLAModel(nn.Module):
         elif tuple(noise.shape) != shape:
             raise ValueError(f"noise has shape {tuple(noise.shape)}; expected {shape}")
         actions = FlowMatching.sample(
-            self.action_expert, cond.memory, cond.memory_bias, noise, self.config.num_inference_steps
+            self.action_expert, cond.memory, cond.memory_bias, noise, self.config.num_inference_steps, reference
         )
         return actions, cond.tactile_gate
+
+
+@functools.lru_cache(maxsize=1)
+def cpu_has_bf16() -> bool:
+    """Whether this CPU has bfloat16 arithmetic units (AVX512-BF16 or AMX-BF16), from /proc/cpuinfo."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((line for line in f if line.startswith("flags")), "").split()
+    except OSError:
+        return False
+    return "avx512_bf16" in flags or "amx_bf16" in flags
+
+
+def uses_bf16(mode: str, device: str = "cpu") -> bool:
+    """train_autocast resolved here: "bf16" -> True, "off" -> False, "auto" -> on a CPU with bf16 units only."""
+    return mode == "bf16" or (mode == "auto" and device == "cpu" and cpu_has_bf16())
 
 
 class DexVLAPolicy(PreTrainedPolicy):
@@ -219,8 +271,22 @@ class DexVLAPolicy(PreTrainedPolicy):
         config.validate_features()
         self.config: DexVLAConfig = config
         self.model = DexVLAModel(config)
+        if config.freeze_vision:
+            self.model.camera_encoders.requires_grad_(False)
         self.last_tactile_gate: Tensor | None = None
         self.reset()
+
+    def cache_image_tokens(
+        self, frames: Mapping[str, Any], folder: str | Path, seed: int, progress: bool = True
+    ) -> dict[str, Any]:
+        """Under freeze_vision: camera key -> (total_frames, views, n_tokens, D) tokens of the frozen encoders
+        for `frames` (camera key -> (total_frames, H, W, 3) uint8), cached in `folder/tokens`; {} otherwise."""
+        if not self.config.freeze_vision:
+            return {}
+        encoders = {k: self.model.camera_encoders[camera_name(k)] for k in self.model.inputs.image_keys if k in frames}
+        return cached_tokens(
+            encoders, frames, folder, self.model.augmentation, self.config.vision_token_views, seed, progress
+        )
 
     def get_optim_params(self) -> list[dict[str, Any]]:
         return [{"params": [p for p in self.parameters() if p.requires_grad]}]
@@ -231,9 +297,11 @@ class DexVLAPolicy(PreTrainedPolicy):
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs: Any) -> Tensor:
-        """(B, H, A) normalised actions; pass `noise=` (B, H, A) for a reproducible sample."""
-        self.eval()
-        actions, gate = self.model.sample_actions(batch, kwargs.get("noise"))
+        """(B, H, A) normalised actions; pass `noise=` (B, H, A) for a reproducible sample
+        (`reference=True` for the unoptimised path, see DexVLAModel.sample_actions)."""
+        if self.training or self.model.training:  # eval() walks every module: 0.5 ms a call
+            self.eval()
+        actions, gate = self.model.sample_actions(batch, kwargs.get("noise"), kwargs.get("reference", False))
         # Cloned outside inference mode, so callers may modify them in place.
         self.last_tactile_gate = None if gate is None else gate.clone()
         return actions.clone()
@@ -241,7 +309,8 @@ class DexVLAPolicy(PreTrainedPolicy):
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], **kwargs: Any) -> Tensor:
         """(B, A): the next action; replans every n_action_steps from the first n of a fresh chunk."""
-        self.eval()
+        if self.training or self.model.training:  # eval() walks every module: 0.5 ms a call
+            self.eval()
         if not self._action_queue:
             chunk = self.predict_action_chunk(batch, **kwargs)[:, : self.config.n_action_steps]
             self._action_queue.extend(chunk.transpose(0, 1))
@@ -249,7 +318,11 @@ class DexVLAPolicy(PreTrainedPolicy):
 
     def forward(self, batch: dict[str, Tensor], reduction: str = "mean") -> tuple[Tensor, dict[str, Any]]:
         """Training loss L_total (scalar, or (B,) with reduction='none') and logging-friendly parts."""
-        per_sample, parts = self.model.compute_loss(batch)
+        device = self.model.condition_proj.weight.device.type
+        autocast = self.training and uses_bf16(self.config.train_autocast, device)
+        with torch.autocast(device, dtype=torch.bfloat16, enabled=autocast):
+            per_sample, parts = self.model.compute_loss(batch)
+        per_sample = per_sample.float()
         info: dict[str, Any] = {k: float(v.detach().mean()) for k, v in parts.items()}
         info["loss"] = float(per_sample.detach().mean())
         if reduction == "none":

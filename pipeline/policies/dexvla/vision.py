@@ -23,24 +23,24 @@ class ImageAugmentation(nn.Module):
         self.max_shift_px = max_shift_px
         self.color_jitter = color_jitter
 
-    def forward(self, images: Tensor) -> Tensor:
-        """images: (B, 3, H, W) float in [0, 1] -> same shape, augmented per sample."""
+    def forward(self, images: Tensor, generator: torch.Generator | None = None) -> Tensor:
+        """images: (B, 3, H, W) float in [0, 1] -> same shape, augmented per sample (draws from `generator`)."""
         if not self.training:
             return images
         b, _, h, w = images.shape
         if self.max_shift_px > 0:
             p = self.max_shift_px
             padded = nn.functional.pad(images, (p, p, p, p), mode="replicate").permute(0, 2, 3, 1)
-            oy = torch.randint(0, 2 * p + 1, (b, 1), device=images.device)
-            ox = torch.randint(0, 2 * p + 1, (b, 1), device=images.device)
+            oy = torch.randint(0, 2 * p + 1, (b, 1), device=images.device, generator=generator)
+            ox = torch.randint(0, 2 * p + 1, (b, 1), device=images.device, generator=generator)
             rows = (oy + torch.arange(h, device=images.device))[:, :, None]  # (B, H, 1)
             cols = (ox + torch.arange(w, device=images.device))[:, None, :]  # (B, 1, W)
             batch = torch.arange(b, device=images.device)[:, None, None]
             images = padded[batch, rows, cols].permute(0, 3, 1, 2)
         if self.color_jitter > 0:
             j = self.color_jitter
-            contrast = torch.empty(b, 1, 1, 1, device=images.device).uniform_(1 - j, 1 + j)
-            brightness = torch.empty(b, 1, 1, 1, device=images.device).uniform_(1 - j, 1 + j)
+            contrast = torch.empty(b, 1, 1, 1, device=images.device).uniform_(1 - j, 1 + j, generator=generator)
+            brightness = torch.empty(b, 1, 1, 1, device=images.device).uniform_(1 - j, 1 + j, generator=generator)
             mean = images.mean(dim=(1, 2, 3), keepdim=True)
             images = (((images - mean) * contrast + mean) * brightness).clamp(0.0, 1.0)
         return images
