@@ -346,12 +346,187 @@ stages:
       - reports/hand_vla_features/metrics.json:
           cache: false
 
+  base_data:
+    cmd: python -m stages.base_data
+    deps:
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/publish.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/eval/__init__.py
+      - pipeline/eval/stats.py
+      - pipeline/guard.py
+      - pipeline/operators
+      - pipeline/parallel/__init__.py
+      - pipeline/parallel/dask.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla/__init__.py
+      - pipeline/policies/dexvla/configuration_dexvla.py
+      - pipeline/policies/dexvla/enhancement.py
+      - pipeline/policies/dexvla/features.py
+      - pipeline/policies/dexvla/flow_matching.py
+      - pipeline/policies/dexvla/language.py
+      - pipeline/policies/dexvla/modeling_dexvla.py
+      - pipeline/policies/dexvla/processor_dexvla.py
+      - pipeline/policies/dexvla/tactile_routing.py
+      - pipeline/policies/dexvla/token_cache.py
+      - pipeline/policies/dexvla/transformer.py
+      - pipeline/policies/dexvla/vision.py
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
+      - pipeline/reports/__init__.py
+      - pipeline/reports/collection.py
+      - pipeline/reports/success.py
+      - pipeline/rollout/__init__.py
+      - pipeline/rollout/base_data.py
+      - pipeline/rollout/collect.py
+      - pipeline/rollout/hand_demo.py
+      - pipeline/rollout/hand_vla_demo.py
+      - pipeline/rollout/pick_place.py
+      - pipeline/seeding.py
+      - pipeline/sessionlog/__init__.py
+      - pipeline/sessionlog/format.py
+      - pipeline/sessionlog/recorder.py
+      - pipeline/sessionlog/schemas.py
+      - pipeline/sessionlog/video.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/arm.py
+      - pipeline/sim/cameras.py
+      - pipeline/sim/contacts.py
+      - pipeline/sim/env.py
+      - pipeline/sim/hand.py
+      - pipeline/sim/hands
+      - pipeline/sim/health.py
+      - pipeline/sim/object_geometry.py
+      - pipeline/sim/object_kinds.py
+      - pipeline/sim/objects.py
+      - pipeline/sim/physics.py
+      - pipeline/sim/scenes.py
+      - pipeline/sim/success.py
+      - pipeline/sim/tactile.py
+      - pipeline/sim/ur3e_constants.py
+      - pipeline/sim/world.py
+      - pipeline/teleop/__init__.py
+      - pipeline/teleop/arm_slot.py
+      - pipeline/teleop/copilot.py
+      - pipeline/teleop/mapping.py
+      - pipeline/teleop/messages.py
+      - pipeline/teleop/session.py
+      - data/objects/catalog.parquet
+      - pipeline/__init__.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/base_data.py
+    params:
+      - seed
+      - sim
+      - objects
+      - hand_demos
+      - teleop
+      - teleop_demo.operator_reaction_delay_s
+      - teleop_demo.operator_mean_speed_m_s
+      - teleop_demo.operator_overshoot
+      - teleop_demo.operator_position_error_m
+      - teleop_demo.operator_misjudge_prob
+      - teleop_demo.operator_misjudge_m
+      - teleop_demo.operator_tremor_m
+      - teleop_demo.operator_tremor_hz
+      - base_data
+    outs:
+      - data/base_data
+      - reports/base_data/report.json:
+          cache: false
+    metrics:
+      - reports/base_data/metrics.json:
+          cache: false
+
+  base_model:
+    cmd: python -m stages.base_model
+    deps:
+      - pipeline/artifacts.py
+      - pipeline/config.py
+      - pipeline/data/__init__.py
+      - pipeline/data/derive.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/parallel/__init__.py
+      - pipeline/parallel/dask.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla/__init__.py
+      - pipeline/policies/dexvla/action_chunks.py
+      - pipeline/policies/dexvla/configuration_dexvla.py
+      - pipeline/policies/dexvla/enhancement.py
+      - pipeline/policies/dexvla/features.py
+      - pipeline/policies/dexvla/finetune.py
+      - pipeline/policies/dexvla/flow_matching.py
+      - pipeline/policies/dexvla/language.py
+      - pipeline/policies/dexvla/modeling_dexvla.py
+      - pipeline/policies/dexvla/processor_dexvla.py
+      - pipeline/policies/dexvla/tactile_routing.py
+      - pipeline/policies/dexvla/token_cache.py
+      - pipeline/policies/dexvla/transformer.py
+      - pipeline/policies/dexvla/vision.py
+      - pipeline/policies/frame_cache.py
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/pretrain.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_dataset.py
+      - pipeline/policies/tactile_features.py
+      - pipeline/policies/train.py
+      - pipeline/policies/training.py
+      - pipeline/seeding.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/hands
+      - pipeline/sim/ur3e_constants.py
+      - data/base_data
+      - pipeline/__init__.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/base_model.py
+    params:
+      - seed
+      - base_data.hands
+      - base_data.handheld_episodes
+      - base_data.arm_episodes
+      - base_model
+    outs:
+      - models/base_model
+      - reports/base_model/report.json:
+          cache: false
+    metrics:
+      - reports/base_model/metrics.json:
+          cache: false
+    plots:
+      - reports/base_model/curve.csv:
+          cache: false
+
   hand_vla:
     foreach: ${hand_vla.variants}
     do:
       cmd: python -m stages.hand_vla ${item}
       deps:
+        - pipeline/policies/pretrain.py
+        - pipeline/sim/ur3e_constants.py
         - data/hand_vla_features
+        - models/base_model
         - models/tactile_ae/encoder.pt
         - pipeline/__init__.py
         - pipeline/artifacts.py
@@ -744,7 +919,11 @@ stages:
       - reports/hand_vla/report.json
       - reports/hand_vla/train/force/report.json
       - reports/hand_vla/train/force_spatial/report.json
+      - reports/hand_vla/train/force_spatial_full/report.json
+      - reports/hand_vla/train/force_spatial_scratch/report.json
       - reports/hand_vla/train/none/report.json
+      - reports/base_data/report.json
+      - reports/base_model/report.json
       - reports/objects/report.json
       - reports/grasp_check/report.json
       - reports/hand_demos/report.json

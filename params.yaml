@@ -109,15 +109,37 @@ hand_vla_demos:           # the LSTM expert grasps in handheld clutter, approach
   workers: 0                # 0 = one per core
   # the simulated handheld operator samples hand_demos' operator_* ranges
 
+base_data:                # the base model's pretraining corpus: scripted experts, both hands, both modes (docs/policy.md)
+  hands: [xhand, coupled6]
+  handheld_episodes: [200, 100]  # per hand: the handheld operator + force-adaptive controller, approach recorded (wrist camera)
+  arm_episodes: [100, 50]        # per hand: the VR operator + force-adaptive copilot, pick-and-place (three cameras)
+  procedural_objects: 40    # plain shapes outside the catalog, beside hand_train (never arm_train or unseen)
+  procedural_fraction: 0.3  # of targets
+  clutter_fraction: 0.5     # of scenes with other objects (handheld: clutter_objects in all; arm: 2-4)
+  clutter_objects: [3, 6]
+  placements: [default, corner, orientation]  # arm episodes cycle through them
+  arm_max_time_s: 30.0
+  episodes: successful      # the datasets hold the successful episodes (all: every one, labelled)
+  workers: 0
+
+base_model:               # DexVLA pretrained on every base_data embodiment: the pi0 stand-in every SFT starts from
+  steps: 3000             # batch 32: about 1.4 passes over the corpus's training frames
+  batch_size: 32
+  lr: 3.0e-4
+  val_fraction: 0.1       # episodes held out per embodiment
+  eval_every: 250
+  train_autocast: auto    # bf16 where the CPU has bf16 units
+  torch_threads: 2
+
 hand_vla:                 # DexGrasp-VLA: one model per variant (dvc foreach), same data, seed, steps, selection rule
-  variants: [none, force, force_spatial]   # no tactile (pi_hand-origin), z^tac-f, z^tac-f + z^tac-s
-  init: scratch             # scratch | base (SFT from models/base_model: not built yet)
+  variants: [none, force, force_spatial, force_spatial_scratch, force_spatial_full]  # no tactile (pi_hand-origin), z^tac-f, z^tac-f + z^tac-s; _scratch: from random weights; _full: full fine-tuning from base
+  init: base                # base (SFT from models/base_model) | scratch
   steps: 2000               # optimiser steps, batch 32: about 2.4 passes over the demos (27k training frames)
   batch_size: 32
   lr: 3.0e-4
   val_episodes: 17          # held-out episodes (10 %); the best validation loss is kept
   eval_every: 100           # steps between validations
-  freeze_vision: false      # the SFT path (frozen camera encoder, cached tokens): with init base only
+  freeze_vision: true       # the SFT path: the base's camera encoder frozen, its image tokens cached (init base only)
   torch_threads: 2
 
 hand_vla_eval:            # the evaluation plan of DexGrasp-VLA (docs/hand_vla_eval.md), fixed before any result

@@ -331,36 +331,120 @@ class LSTMHandEvalConfig:
         _check(self.trials_per_split >= 1, "lstm_hand_eval.trials_per_split", "must be >= 1", self.trials_per_split)
 
 
+TACTILE_VARIANTS = ("none", "force", "force_spatial")  # DexGrasp-VLA's tactile inputs (hand_vla.variants)
+SCRATCH_SUFFIX = "_scratch"  # a hand_vla variant trained from random weights, whatever hand_vla.init says
+FULL_SUFFIX = "_full"  # a hand_vla variant fine-tuned from the base with everything trainable (full fine-tuning, fp32)
+
+
+@dataclass(frozen=True)
+class BaseDataConfig:
+    """The `base_data` corpus the base model pretrains on: scripted experts in simulation, per hand of `hands`.
+
+    handheld_episodes[i] grasps with hand i: the simulated handheld operator brings the hand to the
+    target (approach recorded, wrist camera) and the force-adaptive controller closes it; a scene is
+    `single` or, with probability `clutter_fraction`, a clutter of `clutter_objects` objects.
+    arm_episodes[i] pick-and-place sessions with hand i in arm mode: the simulated VR operator drives
+    the arm, the force-adaptive copilot the hand; the target's placement cycles through `placements`.
+    Objects: hand_train and `procedural_objects` plain shapes outside the catalog (a target is one of
+    them with probability `procedural_fraction`), never arm_train or unseen. The dataset of each
+    embodiment keeps its successful episodes (`episodes: all`: every one, labelled).
+    """
+
+    hands: tuple[str, ...] = ("xhand", "coupled6")
+    handheld_episodes: tuple[int, ...] = (200, 100)
+    arm_episodes: tuple[int, ...] = (100, 50)
+    procedural_objects: int = 40
+    procedural_fraction: float = 0.3
+    clutter_fraction: float = 0.5
+    clutter_objects: tuple[int, int] = (3, 6)
+    placements: tuple[str, ...] = ("default", "corner", "orientation")
+    arm_max_time_s: float = 30.0
+    episodes: Literal["successful", "all"] = "successful"  # which episodes the datasets hold (every outcome is reported)
+    workers: int = 0
+
+    def __post_init__(self) -> None:
+        n = len(self.hands)
+        _check(n >= 1 and len(set(self.hands)) == n, "base_data.hands", "must name at least one hand, each once", self.hands)
+        for key in ("handheld_episodes", "arm_episodes"):
+            v = getattr(self, key)
+            _check(len(v) == n and all(e >= 0 for e in v), f"base_data.{key}", f"must give one count >= 0 per hand ({n})", v)
+        _check(self.arm_episodes[0] >= 1, "base_data.arm_episodes", "the first hand needs arm episodes: the base's layout is that arm-hand policy", self.arm_episodes)
+        _check(self.procedural_objects >= 0, "base_data.procedural_objects", "must be >= 0", self.procedural_objects)
+        for key in ("procedural_fraction", "clutter_fraction"):
+            _check(0.0 <= getattr(self, key) <= 1.0, f"base_data.{key}", "must be in [0, 1]", getattr(self, key))
+        lo, hi = self.clutter_objects
+        _check(2 <= lo <= hi <= 8, "base_data.clutter_objects", "must be [low, high] within the clutter scene's 2..8", self.clutter_objects)
+        _check(bool(self.placements) and all(p in ("default", "corner", "orientation") for p in self.placements),
+               "base_data.placements", "each must be default, corner or orientation", self.placements)  # fmt: skip
+        _check(self.arm_max_time_s > 0, "base_data.arm_max_time_s", "must be > 0", self.arm_max_time_s)
+
+
+@dataclass(frozen=True)
+class BaseModelConfig:
+    """The `base_model` stage: DexVLA pretrained on every base_data embodiment (pipeline/policies/pretrain.py).
+
+    The policy's sizes are DexVLAConfig's defaults; it reads every camera, language and state, no
+    tactile. The camera encoders train (this is the model whose vision the fine-tunes freeze).
+    """
+
+    steps: int = 3000
+    batch_size: int = 32
+    lr: float = 3e-4
+    val_fraction: float = 0.1
+    eval_every: int = 250
+    train_autocast: Literal["off", "bf16", "auto"] = "auto"
+    torch_threads: int = 2
+
+    def __post_init__(self) -> None:
+        _check(self.steps >= 1 and self.batch_size >= 1 and self.eval_every >= 1, "base_model.steps/batch_size/eval_every",
+               "must be >= 1", (self.steps, self.batch_size, self.eval_every))  # fmt: skip
+        _check(0.0 <= self.val_fraction < 0.5, "base_model.val_fraction", "must be in [0, 0.5)", self.val_fraction)
+
+
 @dataclass(frozen=True)
 class HandVLAConfig:
     """The `hand_vla` stage: DexGrasp-VLA variants trained on data/hand_vla_features, one per `variants`
     entry (the DVC foreach), with the same data, seed, steps and selection rule: the checkpoint with
     the best validation loss on `val_episodes` held-out episodes is kept, not the last one.
 
-    init: `scratch` (random weights) or `base` (SFT from models/base_model, once that stage exists).
-    freeze_vision: the SFT path (frozen camera encoder, cached image tokens); only sensible from `base`.
+    A variant is its tactile input (none, force, force_spatial), initialised as `init` says: `base`
+    (SFT from models/base_model: frozen camera encoder with cached image tokens when `freeze_vision`,
+    bf16 autocast where the CPU has it) or `scratch` (random weights, everything trains, fp32).
+    Suffixes, for the comparisons at the same steps and batch: `_scratch` (force_spatial_scratch) trains
+    that input from random weights whatever `init` says; `_full` fine-tunes it from the base with
+    everything trainable in fp32 (full fine-tuning, against which the SFT path is measured).
     The policy's sizes are DexVLAConfig's defaults (docs/policy.md).
     """
 
-    variants: tuple[str, ...] = ("none", "force", "force_spatial")
-    init: Literal["scratch", "base"] = "scratch"
+    variants: tuple[str, ...] = ("none", "force", "force_spatial", "force_spatial_scratch", "force_spatial_full")
+    init: Literal["scratch", "base"] = "base"
     steps: int = 2000
     batch_size: int = 32
     lr: float = 3e-4
     val_episodes: int = 17
     eval_every: int = 100
-    freeze_vision: bool = False
+    freeze_vision: bool = True
     torch_threads: int = 2
 
     def __post_init__(self) -> None:
         for v in self.variants:
-            _check(v in ("none", "force", "force_spatial"), "hand_vla.variants", "each must be none, force or force_spatial", v)
+            _check(v.removesuffix(SCRATCH_SUFFIX).removesuffix(FULL_SUFFIX) in TACTILE_VARIANTS, "hand_vla.variants",
+                   f"each must be one of {TACTILE_VARIANTS}, optionally with the suffix {SCRATCH_SUFFIX} or {FULL_SUFFIX}", v)  # fmt: skip
         _check(len(set(self.variants)) == len(self.variants), "hand_vla.variants", "must not repeat", self.variants)
         _check(self.steps >= 1 and self.batch_size >= 1 and self.eval_every >= 1, "hand_vla.steps/batch_size/eval_every", "must be >= 1",
                (self.steps, self.batch_size, self.eval_every))  # fmt: skip
         _check(self.val_episodes >= 1, "hand_vla.val_episodes", "must be >= 1 (the selection rule needs held-out episodes)", self.val_episodes)
         _check(not (self.freeze_vision and self.init == "scratch"), "hand_vla.freeze_vision",
                "a frozen random vision encoder learns nothing: use it with init: base", self.freeze_vision)  # fmt: skip
+
+    def variant(self, name: str) -> tuple[str, str, bool]:
+        """(tactile input, init, SFT path: frozen vision + bf16) of variant `name`:
+        `force_spatial_scratch` -> ("force_spatial", "scratch", False), `force_full` -> ("force", "base", False)."""
+        if name.endswith(SCRATCH_SUFFIX):
+            return name.removesuffix(SCRATCH_SUFFIX), "scratch", False
+        if name.endswith(FULL_SUFFIX):
+            return name.removesuffix(FULL_SUFFIX), "base", False
+        return name, self.init, self.init == "base" and self.freeze_vision
 
 
 @dataclass(frozen=True)
@@ -545,6 +629,8 @@ class Params:
     lstm_hand: LSTMHandStageConfig = field(default_factory=LSTMHandStageConfig)
     lstm_hand_eval: LSTMHandEvalConfig = field(default_factory=LSTMHandEvalConfig)
     hand_vla_demos: HandVLADemosConfig = field(default_factory=HandVLADemosConfig)
+    base_data: BaseDataConfig = field(default_factory=BaseDataConfig)
+    base_model: BaseModelConfig = field(default_factory=BaseModelConfig)
     hand_vla: HandVLAConfig = field(default_factory=HandVLAConfig)
     hand_vla_eval: HandVLAEvalConfig = field(default_factory=HandVLAEvalConfig)
     teleop: TeleopConfig = field(default_factory=TeleopConfig)

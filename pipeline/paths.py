@@ -9,6 +9,7 @@ full `report.json` (tables, per-object counts, trials, notes: a DVC output kept 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,40 @@ HAND_VLA_DEMOS_REPORTS = stage_reports("hand_vla_demos")
 # hand_vla_features: hand_vla_demos plus observation.tactile.latent from models/tactile_ae (derived dataset)
 HAND_VLA_FEATURES = DatasetPaths("data/hand_vla_features", "dexcopilot/hand_vla_features", "data/staging/hand_vla_features")
 HAND_VLA_FEATURES_REPORTS = stage_reports("hand_vla_features")
+
+# base_data: the base model's pretraining corpus, one LeRobot dataset per embodiment (<mode>_<hand>)
+BASE_DATA = "data/base_data"
+BASE_OBJECTS = "data/base_data/objects.parquet"  # hand_train and the procedural shapes the corpus uses
+BASE_DATA_REPORTS = stage_reports("base_data")
+BASE_DATA_STAGING = "data/staging/base_data"
+
+
+def base_embodiment(mode: str, hand: str) -> str:
+    """`handheld` / `arm` and a hand -> the embodiment's name, e.g. `arm_xhand`."""
+    return f"{mode}_{hand}"
+
+
+def base_embodiments(cfg: Any) -> list[str]:
+    """The embodiments a `BaseDataConfig` collects, in plan order: per hand, handheld then arm (if it has episodes)."""
+    return [base_embodiment(m, h) for h, a, b in zip(cfg.hands, cfg.handheld_episodes, cfg.arm_episodes, strict=True)
+            for m, n in (("handheld", a), ("arm", b)) if n]  # fmt: skip
+
+
+def base_data_datasets(cfg: Any) -> list[tuple[str, str]]:
+    """(root, repo_id) of every embodiment's dataset of a `BaseDataConfig`: what the base model trains on."""
+    return [(base_data_dataset(e).root, base_data_dataset(e).repo_id) for e in base_embodiments(cfg)]
+
+
+def base_data_dataset(embodiment: str) -> DatasetPaths:
+    """One embodiment's dataset of base_data, e.g. `handheld_xhand`, `arm_coupled6`."""
+    return DatasetPaths(f"{BASE_DATA}/{embodiment}", f"dexcopilot/base_data_{embodiment}", f"{BASE_DATA_STAGING}/{embodiment}")
+
+
+# base_model: DexVLA pretrained on every base_data embodiment (the pi0 stand-in every SFT starts from)
+BASE_MODEL = "models/base_model"
+BASE_MODEL_PRETRAINED = "models/base_model/pretrained_model"
+BASE_MODEL_REPORTS = stage_reports("base_model")
+BASE_MODEL_CURVE = "reports/base_model/curve.csv"
 
 # hand_vla (one model per variant: a DVC foreach), hand_vla_eval (its report is reports/hand_vla/)
 HAND_VLA_MODELS = "models/hand_vla"

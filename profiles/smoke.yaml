@@ -21,7 +21,17 @@ hand_vla_demos:
   successes_per_object: 1
   max_attempts_per_object: 2
   episodes: all             # the smoke LSTM barely grasps: keep its attempts so the dataset is never empty
+base_data:
+  handheld_episodes: [2, 1]
+  arm_episodes: [1, 0]
+  procedural_objects: 5
+  arm_max_time_s: 20.0
+  episodes: all             # a failed scripted episode must not leave an embodiment empty
+base_model:
+  steps: 4
+  eval_every: 2
 hand_vla:
+  variants: [force_spatial, force_spatial_scratch, force_spatial_full]  # each init path: SFT from base, scratch, full fine-tuning
   steps: 4
   eval_every: 2
   val_episodes: 1

@@ -1,6 +1,7 @@
-"""Stage `hand_vla_eval`: DexGrasp-VLA's three variants, the LSTM expert and the force-adaptive
-controller on the committed plan (docs/hand_vla_eval.md): clutter grasping on hand_train and unseen
-objects, and the occlusion protocol (3 s visible, 10 s black while the operator lifts, carries, rolls
+"""Stage `hand_vla_eval`: DexGrasp-VLA's variants (the paper's three, fine-tuned from the base, and the
+from-scratch and full fine-tuning comparisons), the LSTM expert and the force-adaptive controller on
+the committed plan (docs/hand_vla_eval.md): clutter grasping on hand_train and unseen objects, and
+the occlusion protocol (3 s visible, 10 s black while the operator lifts, carries, rolls
 and shakes the hand, then a pull on the object). The same paired trials for every policy.
 
 Writes reports/hand_vla/ (metrics.json: success per policy and protocol; report.json: Wilson 95 %

@@ -54,12 +54,17 @@ def test_dvc_repro_smoke_profile(tmp_path):
     assert len(list((tmp_path / "data/teleop_demo/logs").glob("*.mcap"))) == 4
     assert (tmp_path / "data/teleop_demo/shared_autonomy/meta/info.json").is_file()
     vla = read("reports/hand_vla/report.json")
-    assert set(vla["policies"]) == {"vla_none", "vla_force", "vla_force_spatial", "lstm", "force_adaptive"}
+    assert set(vla["policies"]) == {"vla_force_spatial", "vla_force_spatial_scratch", "vla_force_spatial_full", "lstm", "force_adaptive"}
     assert (vla["clutter"]["trials_per_policy"], vla["occlusion"]["trials_per_policy"]) == (3, 1)
-    assert vla["policies"]["lstm"]["triggered"] and not vla["policies"]["vla_force"]["triggered"]
+    assert vla["policies"]["lstm"]["triggered"] and not vla["policies"]["vla_force_spatial"]["triggered"]
     assert (tmp_path / "reports/hand_vla/success.png").stat().st_size > 1000
     assert (tmp_path / "models/hand_vla/force_spatial/pretrained_model/model.safetensors").is_file()
-    assert read("reports/hand_vla/train/none/report.json")["kept_step"] in (2, 4)
+    assert read("reports/hand_vla/train/force_spatial_scratch/report.json")["kept_step"] in (2, 4)
+    sft, full = (read(f"reports/hand_vla/train/{v}/report.json") for v in ("force_spatial", "force_spatial_full"))
+    assert sft["sft_path"] and sft["data_path"] == "image_tokens" and not full["sft_path"] and sft["init_tensors"]["loaded"] > 50
+    base = read("reports/base_data/report.json")
+    assert set(base["embodiments"]) == {"handheld_xhand", "arm_xhand", "handheld_coupled6"} and base["attempts"] == 4
+    assert read("reports/base_model/report.json")["layout_width"] == 18
     assert read("reports/hand_vla_features/report.json")["frames"] == read("reports/hand_vla_demos/report.json")["frames"]
     assert read("reports/bench/teleop.json")["ik_solve"]["n"] > 0
     assert read("reports/bench/sim.json")["results"]["handheld_holding"]["ticks_per_s_tactile_on"] > 0

@@ -9,6 +9,7 @@ from itertools import combinations
 from pathlib import Path
 from typing import Any
 
+from pipeline.config import FULL_SUFFIX, SCRATCH_SUFFIX
 from pipeline.eval.stats import holm, paired_comparison
 from pipeline.reports.success import bar_chart, figure, fraction_table, group, save, success_rates
 
@@ -29,9 +30,12 @@ def comparisons(rows: Sequence[dict[str, Any]], pairs: Sequence[tuple[str, str]]
 
 
 def compared_pairs(policies: Sequence[str], learned: Sequence[str]) -> list[tuple[str, str]]:
-    """Every pair of learned policies, then each learned policy against each baseline."""
+    """Every pair of the paper's learned variants, each `_scratch` / `_full` comparison against the same
+    input from the base on the SFT path, then each paper variant against each baseline."""
     baselines = [p for p in policies if p not in learned]
-    return [*combinations(learned, 2), *((v, b) for v in learned for b in baselines)]
+    paper = [p for p in learned if not p.endswith((SCRATCH_SUFFIX, FULL_SUFFIX))]
+    suffixed = [(p.removesuffix(SCRATCH_SUFFIX).removesuffix(FULL_SUFFIX), p) for p in learned if p not in paper]
+    return [*combinations(paper, 2), *((a, b) for a, b in suffixed if a in paper), *((v, b) for v in paper for b in baselines)]
 
 
 def summarise(rows: Sequence[dict[str, Any]], learned: Sequence[str]) -> dict[str, Any]:
@@ -53,11 +57,13 @@ def summarise(rows: Sequence[dict[str, Any]], learned: Sequence[str]) -> dict[st
 
 
 def headline(report: dict[str, Any]) -> tuple[str, ...]:
-    """The metrics `dvc exp show` lists: each policy's rate per protocol (intervals and n: report.json)."""
-    keys = []
-    for protocol in ("clutter", "occlusion"):
-        keys += [f"{protocol}.success.{p}.rate" for p in report["policies"]]
-    return tuple(keys)
+    """The metrics `dvc exp show` lists: each learned policy's clutter rate and the paper's variants'
+    occlusion rate (the `_scratch` / `_full` comparisons' occlusion, the triggered baselines, intervals
+    and n: report.json and the summary)."""
+    learned = [p for p, v in report["policies"].items() if not v["triggered"]]
+    keys = [f"clutter.success.{p}.rate" for p in learned]
+    keys += [f"occlusion.success.{p}.rate" for p in learned if not p.endswith((SCRATCH_SUFFIX, FULL_SUFFIX))]
+    return tuple(k for k in keys if k.split(".")[0] in report)
 
 
 def plot(report: dict[str, Any], path: str | Path) -> Path:

@@ -172,6 +172,10 @@ PIPELINE_ROWS: tuple[PaperRow, ...] = (
        _hand_vla("vla_force_spatial", "clutter", "hand_train")),
     _P("pipeline", "dexgrasp_vla_unseen", "DexGrasp-VLA (force + spatial), clutter, unseen objects", None, "%", "hand_vla_eval",
        _hand_vla("vla_force_spatial", "clutter", "unseen")),
+    _P("pipeline", "dexgrasp_vla_scratch", "DexGrasp-VLA (force + spatial) trained from scratch, clutter", None, "%", "hand_vla_eval",
+       _hand_vla("vla_force_spatial_scratch", "clutter")),
+    _P("pipeline", "dexgrasp_vla_full", "DexGrasp-VLA (force + spatial), full fine-tuning from the base, clutter", None, "%", "hand_vla_eval",
+       _hand_vla("vla_force_spatial_full", "clutter")),
     _P("pipeline", "lstm_clutter", "LSTM expert in clutter (triggered at the pre-grasp)", None, "%", "hand_vla_eval",
        _hand_vla("lstm", "clutter")),
 )  # fmt: skip

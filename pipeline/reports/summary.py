@@ -131,7 +131,7 @@ def metrics(summary: Mapping[str, Any]) -> dict[str, Any]:
             table, key = row["key"].split(".", 1)
             ours.setdefault(table, {})[key] = row["ours"]["value"]
     c = summary["counts"]
-    return {"counts": {k: c[k] for k in ("measured", "missing", "reproduced")}, "ours": ours}
+    return {"counts": {k: c[k] for k in ("measured", "reproduced")}, "ours": ours}  # missing = paper rows - measured (report.json)
 
 
 # ---------------------------------------------------------------- text

@@ -6,7 +6,7 @@ recorded to MCAP.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -68,15 +68,19 @@ def hand_slot(spec: PickPlaceSpec, env: DexEnv) -> HandSlot:
 def run_pick_place(
     sim: SimConfig, catalog: Catalog, spec: PickPlaceSpec, limits: MappingLimits, max_time_s: float,
     log_path: Path | None = None, render: bool = False, recorder_type: Callable[..., Any] = SessionRecorder,
+    placement: str = "default", companions: Sequence[str] = (),
 ) -> SessionResult:  # fmt: skip
     """Run and record one session; `meta` carries success, timing and the operator's workload.
 
     recorder_type: what writes the log at `log_path` (SessionRecorder's arguments, the spec's epoch
-    included); benchmarks/session_logs.py passes one that writes several formats of the same session."""
-    env = DexEnv(replace(sim, render=render, tactile=True), catalog, EnvOptions(mode="arm", scene="pick_place", max_time_s=max_time_s + 5))
+    included); benchmarks/session_logs.py passes one that writes several formats of the same session.
+    placement: the scene's target placement (default, corner, orientation); companions: other objects
+    on the table (at most 3: the pick_place scene holds 1..4)."""
+    options = EnvOptions(mode="arm", scene="pick_place", max_time_s=max_time_s + 5, placement=placement)
+    env = DexEnv(replace(sim, render=render, tactile=True), catalog, options)
     recorder = None
     try:
-        obs, _ = env.reset(seed=derive_seed(spec.seed, "scene"), options={"objects": [spec.object]})
+        obs, _ = env.reset(seed=derive_seed(spec.seed, "scene"), options={"objects": [spec.object, *companions]})
         row = catalog.row(spec.object)
         operator = SimulatedVROperator(
             spec.operator, env.hand, (row.size_x, row.size_y, row.size_z), rng(spec.seed, "vr_operator"),

@@ -6,6 +6,8 @@ is its real mass over its outer volume). `pool` says where a kind may appear:
   household -> arm_train and hand_train (the paper's common household objects),
   hand      -> hand_train (and as new variants in unseen),
   novel     -> unseen only (kinds, and the dumbbell and spool families, never seen in training).
+PROCEDURAL_KINDS (pool procedural) are not catalog kinds: plain primitives with broad ranges that the
+base model's pretraining corpus adds to hand_train (objects.make_procedural, split "procedural").
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-Pool = Literal["household", "hand", "novel"]
+Pool = Literal["household", "hand", "novel", "procedural"]
 Range = tuple[float, float]
 
 # Named colours used in language instructions: RGBA in [0, 1].
@@ -133,3 +135,13 @@ KINDS: tuple[KindSpec, ...] = (
 )  # fmt: skip
 
 KINDS_BY_NAME: dict[str, KindSpec] = {k.kind: k for k in KINDS}
+
+
+# Plain primitives outside the catalog, with broad ranges: the base model's pretraining shapes (base_data).
+PROCEDURAL_KINDS: tuple[KindSpec, ...] = (
+    _k("block", "box", "procedural", {"x": (0.03, 0.10), "y": (0.03, 0.07), "z": (0.03, 0.11)}, (150, 900), (0.5, 0.9)),
+    _k("cylinder", "cylinder", "procedural", {"radius": (0.016, 0.04), "height": (0.04, 0.12)}, (150, 900), (0.5, 0.9)),
+    _k("ball", "sphere", "procedural", {"radius": (0.02, 0.04)}, (150, 700), (0.6, 1.0)),
+    _k("capsule", "capsule", "procedural", {"radius": (0.015, 0.03), "length": (0.07, 0.14)}, (150, 900), (0.5, 0.9)),
+    _k("egg", "ellipsoid", "procedural", {"rx": (0.02, 0.045), "ry": (0.018, 0.035), "rz": (0.018, 0.035)}, (150, 700), (0.6, 1.0)),
+)

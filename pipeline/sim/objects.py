@@ -6,6 +6,7 @@ the `objects` stage saves it with `save_catalog` and every later stage reads it 
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import math
@@ -22,7 +23,7 @@ from pipeline.config import ObjectsConfig
 from pipeline.errors import DatasetError, UnknownNameError
 from pipeline.seeding import rng
 from pipeline.sim.object_geometry import FAMILY_BUILDERS, extents, primitives, total_volume
-from pipeline.sim.object_kinds import KINDS, PALETTE, KindSpec
+from pipeline.sim.object_kinds import KINDS, PALETTE, PROCEDURAL_KINDS, KindSpec
 
 # ---------------------------------------------------------------- graspability rules (tighten here)
 # Every object must be graspable from a tabletop by a human-sized five-finger hand (palm ~9 cm wide,
@@ -40,6 +41,7 @@ MAX_SAMPLE_TRIES = 200  # rejection sampling of one object's dimensions
 CATALOG_SCHEMA_VERSION = 1
 SCHEMA_METADATA_KEY = b"dexcopilot.catalog_schema_version"
 SPLITS = ("hand_train", "arm_train", "unseen")
+PROCEDURAL = "procedural"  # base_data's shapes outside the catalog (make_procedural): never in the catalog file
 CATALOG_COLUMNS = (
     "name", "kind", "family", "colour", "rgba", "size_x", "size_y", "size_z",
     "geometry", "mass_kg", "friction", "split",
@@ -149,6 +151,24 @@ def _sample_object(
     }  # fmt: skip
 
 
+def make_procedural(cfg: ObjectsConfig, n: int, seed: int) -> pd.DataFrame:
+    """`n` plain shapes outside the catalog (PROCEDURAL_KINDS in turn, random colours and dims within
+    the catalog's graspability rules), split "procedural", named "<colour> <kind> <k>" ("red block 07")."""
+    gen = rng(seed, "procedural_objects")
+    rows = []
+    for i in range(n):
+        spec = PROCEDURAL_KINDS[i % len(PROCEDURAL_KINDS)]
+        colour = spec.colours[int(gen.integers(len(spec.colours)))]
+        rows.append(_sample_object(dataclasses.replace(spec, kind=f"{spec.kind} {i:02d}"), colour, PROCEDURAL, cfg, gen))
+    return pd.DataFrame(rows, columns=list(CATALOG_COLUMNS))
+
+
+def spoken_name(row: Any) -> str:
+    """How an instruction names an object: its catalog name, a procedural shape's without its number."""
+    name = str(row["name"])
+    return name.rsplit(" ", 1)[0] if row["split"] == PROCEDURAL else name
+
+
 # ---------------------------------------------------------------- storage
 
 
@@ -218,8 +238,8 @@ class Catalog:
 
     def split(self, split: str) -> Catalog:
         """The objects of one split (hand_train, arm_train or unseen) as a Catalog."""
-        if split not in SPLITS:
-            raise UnknownNameError("split", split, SPLITS)
+        if split not in (*SPLITS, PROCEDURAL):
+            raise UnknownNameError("split", split, (*SPLITS, PROCEDURAL))
         return Catalog(self.df[self.df["split"] == split], f"{self.source} [{split}]")
 
     def validate(self, cfg: ObjectsConfig | None = None) -> None:
@@ -262,7 +282,7 @@ def validate_frame(df: pd.DataFrame, source: str, cfg: ObjectsConfig | None = No
         bad("name", "names must be unique", names.duplicated(keep=False))
     if (names != df["colour"] + " " + df["kind"]).any() or (names != names.str.lower()).any():
         bad("name", "must be the lowercase 'colour kind'", (names != df["colour"] + " " + df["kind"]))
-    for col, known in (("split", SPLITS), ("colour", tuple(PALETTE)), ("family", tuple(FAMILY_BUILDERS))):
+    for col, known in (("split", (*SPLITS, PROCEDURAL)), ("colour", tuple(PALETTE)), ("family", tuple(FAMILY_BUILDERS))):
         unknown = ~df[col].isin(known)
         if unknown.any():
             bad(col, f"unknown values {sorted(set(df.loc[unknown, col]))}; known: {list(known)}", unknown)

@@ -11,6 +11,7 @@ from pipeline.errors import ConfigError
 from pipeline.eval.hand_grasp import plan_trials as plan_lstm_trials
 from pipeline.eval.hand_vla_plan import plan_split, plan_trials, trial_seeds
 from pipeline.params import load_params
+from pipeline.rollout.base_data import base_catalog, plan_base_data
 from pipeline.rollout.hand_demo import plan_hand_demos
 from pipeline.rollout.pick_place import plan_pick_place
 from pipeline.seeding import derive_seed
@@ -71,7 +72,10 @@ def test_eval_seeds_are_disjoint_from_every_training_and_collection_seed(plan: d
         training |= {spec.seed, derive_seed(spec.seed, "scene")}
     for name in catalog.names():
         training.add(derive_seed(SEED, "grasp_check", name))
-    training |= {derive_seed(SEED, stage) for stage in ("lstm_hand", "tactile_ae")}
+    training |= {derive_seed(SEED, stage) for stage in ("lstm_hand", "tactile_ae", "base_model", "hand_vla")}
+    base = base_catalog(params, catalog)
+    for specs in plan_base_data(params, base).values():  # the base model's corpus
+        training |= {x for s in specs for x in (s.seed, derive_seed(s.seed, "scene"))}
     evaluation = trial_seeds(plan["clutter"]) | trial_seeds(plan["occlusion"])
     assert len(evaluation) == 2 * (210 + 180)
     assert not evaluation & training

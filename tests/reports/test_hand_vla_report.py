@@ -41,9 +41,16 @@ def test_headline_keys_exist_and_plot_writes(tmp_path):
     report = summarise(rows(), learned=["force_spatial", "none"])
     keys = [k for k in headline(report) if k.startswith("occlusion.")]
     picked = pick(report, keys)
-    assert picked["occlusion"]["success"]["none"]["rate"] == 0.5 and len(keys) == 3
+    assert picked["occlusion"]["success"]["none"]["rate"] == 0.5 and len(keys) == 2  # learned policies only: baselines in report.json
     assert plot(report, tmp_path / "s.png").stat().st_size > 1000
 
 
 def test_pairs_put_learned_first():
     assert compared_pairs(["a", "b", "lstm", "fa"], ["a", "b"]) == [("a", "b"), ("a", "lstm"), ("a", "fa"), ("b", "lstm"), ("b", "fa")]
+
+
+def test_scratch_and_full_compare_with_their_sft_variant_only():
+    learned = ["none", "force_spatial", "force_spatial_scratch", "force_spatial_full"]
+    pairs = compared_pairs([*learned, "lstm"], learned)
+    assert pairs == [("none", "force_spatial"), ("force_spatial", "force_spatial_scratch"), ("force_spatial", "force_spatial_full"),
+                     ("none", "lstm"), ("force_spatial", "lstm")]  # fmt: skip

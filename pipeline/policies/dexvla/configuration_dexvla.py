@@ -76,6 +76,17 @@ class DexVLAConfig(PreTrainedConfig):
         train_autocast: "off", "bf16" (forward under bfloat16 autocast in training) or "auto" (bf16
             where the CPU has bf16 units, AVX512-BF16 or AMX; off elsewhere). Inference stays float32.
 
+    Embodiments (pi0's padding; docs/policy.md, "The base model"):
+        padded_dim: 0 = state and action have the dataset's own dims; else the width of the layout every
+            embodiment shares, [arm joints | hand joints] (18 = UR3e 6 + Xhand 12): the state is
+            zero-padded into it before the state projection, the action expert predicts all of it, the
+            loss and the returned actions cover this embodiment's dims only. The base model and its
+            fine-tunes share it, so the state projection and the expert's action layers carry over.
+        embodiment_offset: where this embodiment's dims start in that layout: 0 for arm-hand (arm first),
+            6 for a hand alone (the arm's slots stay zero).
+        allow_missing_cameras: a batch may lack some of the configured cameras (pi0's image mask: a
+            camera an embodiment does not have gives no tokens). For multi-embodiment pretraining.
+
     Training presets (used by lerobot-train and pipeline.policies.train): optimizer_*, scheduler_*.
     """
 
@@ -132,6 +143,11 @@ class DexVLAConfig(PreTrainedConfig):
     enhancement_hidden_dim: int = 256
     action_feature_names: list[str] | None = None
 
+    # Embodiments.
+    padded_dim: int = 0
+    embodiment_offset: int = 0
+    allow_missing_cameras: bool = False
+
     # Training speed.
     freeze_vision: bool = False
     vision_token_views: int = 4
@@ -174,6 +190,10 @@ class DexVLAConfig(PreTrainedConfig):
             raise ConfigError(f"vision_token_views={self.vision_token_views} must be >= 1 (view 0 is the recorded frame)")
         if self.train_autocast not in TRAIN_AUTOCAST:
             raise ConfigError(f"train_autocast={self.train_autocast!r}; choose one of {TRAIN_AUTOCAST}")
+        if self.padded_dim < 0 or self.embodiment_offset < 0 or (self.embodiment_offset and not self.padded_dim):
+            raise ConfigError(
+                f"padded_dim={self.padded_dim}, embodiment_offset={self.embodiment_offset}: both >= 0, and an offset needs a padded_dim"
+            )
         if self.tokenizer_max_length < 2:
             raise ConfigError("tokenizer_max_length must leave room for BOS and EOS (>= 2)")
         if self.language_vocab_size is None:
@@ -226,6 +246,14 @@ class DexVLAConfig(PreTrainedConfig):
         self.input_features = {k: self.input_features[k] for k in selection.keys}
         if self.feature_enhancement:
             ArmHandSplit.from_names(self.action_feature_names, self.action_dim)
+        if self.padded_dim:
+            state = self.inputs.state_key
+            dims = {"action": self.action_dim} | ({state: int(self.input_features[state].shape[0])} if state else {})
+            for key, dim in dims.items():
+                if self.embodiment_offset + dim > self.padded_dim:
+                    raise ConfigError(
+                        f"{key!r} has {dim} dims; from embodiment_offset={self.embodiment_offset} they do not fit padded_dim={self.padded_dim}"
+                    )
 
     # Derived views.
     @property

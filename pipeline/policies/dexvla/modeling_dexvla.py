@@ -71,7 +71,7 @@ class DexVLAModel(nn.Module):
             else None
         )
         state_dim = int(config.input_features[inputs.state_key].shape[0]) if inputs.state_key else 0
-        self.state_proj = nn.Linear(state_dim, d) if inputs.state_key else None
+        self.state_proj = nn.Linear(config.padded_dim or state_dim, d) if inputs.state_key else None
         self.tactile_encoder: TactileTokenEncoder | None = None
         self.tactile_routing: TactileRouting | None = None
         if inputs.tactile_force_key:
@@ -102,7 +102,7 @@ class DexVLAModel(nn.Module):
         fused_dim = 3 * d if config.feature_enhancement else d
         self.condition_proj = nn.Linear(fused_dim, config.dim_expert)
         self.action_expert = ActionExpert(
-            config.action_dim,
+            config.padded_dim or config.action_dim,
             config.chunk_size,
             config.dim_expert,
             config.n_expert_layers,
@@ -119,6 +119,26 @@ class DexVLAModel(nn.Module):
             config.time_sampling_offset,
         )
 
+    def pad(self, x: Tensor) -> Tensor:
+        """(..., d) state or actions of this embodiment -> (..., padded_dim), zeros outside its slots (as is without padding)."""
+        if not self.config.padded_dim:
+            return x
+        out = x.new_zeros(*x.shape[:-1], self.config.padded_dim)
+        off = self.config.embodiment_offset
+        out[..., off : off + x.shape[-1]] = x
+        return out
+
+    def unpad(self, x: Tensor) -> Tensor:
+        """(..., padded_dim) -> this embodiment's (..., action_dim) slots."""
+        if not self.config.padded_dim:
+            return x
+        off = self.config.embodiment_offset
+        return x[..., off : off + self.config.action_dim]
+
+    def _present(self, key: str, batch: Mapping[str, Tensor]) -> bool:
+        """Whether camera `key` is in the batch (as images or cached tokens); always assumed without allow_missing_cameras."""
+        return not self.config.allow_missing_cameras or key in batch or image_tokens_key(key) in batch
+
     @property
     def expected_keys(self) -> tuple[str, ...]:
         lang = (OBS_LANGUAGE_TOKENS, OBS_LANGUAGE_ATTENTION_MASK) if self.inputs.use_language else ()
@@ -129,6 +149,7 @@ class DexVLAModel(nn.Module):
         return tuple(
             image_tokens_key(k) if k in self.inputs.image_keys and image_tokens_key(k) in batch else k
             for k in self.expected_keys
+            if k not in self.inputs.image_keys or self._present(k, batch)
         )
 
     def image_tokens(self, key: str, batch: dict[str, Tensor]) -> Tensor:
@@ -160,7 +181,8 @@ class DexVLAModel(nn.Module):
             biases.append(t.new_zeros(t.shape[:2]) if bias is None else bias)
 
         for key in self.inputs.image_keys:
-            add(self.image_tokens(key, batch))
+            if self._present(key, batch):
+                add(self.image_tokens(key, batch))
         if self.language_encoder is not None:
             lang, mask = batch[OBS_LANGUAGE_TOKENS], batch[OBS_LANGUAGE_ATTENTION_MASK].bool()
             if trim_language:
@@ -168,7 +190,7 @@ class DexVLAModel(nn.Module):
             add(self.language_encoder(lang), padding_bias(mask))
         state = batch[self.inputs.state_key] if self.inputs.state_key else None
         if self.state_proj is not None and state is not None:
-            add(self.state_proj(state)[:, None])
+            add(self.state_proj(self.pad(state))[:, None])
         gate = None
         if self.tactile_encoder is not None and self.tactile_routing is not None:
             force = batch[self.inputs.tactile_force_key]
@@ -204,9 +226,10 @@ class DexVLAModel(nn.Module):
             else actions.new_ones(b, h, dtype=torch.bool)
         )
         cond = self.encode(batch)
-        noise = torch.randn_like(actions) if noise is None else noise
+        target = self.pad(actions)  # the loss below covers this embodiment's slots only
+        noise = torch.randn_like(target) if noise is None else noise
         time = self.flow.sample_time(b, actions.device) if time is None else time
-        velocity_error = FlowMatching.loss(self.action_expert, actions, cond.memory, cond.memory_bias, noise, time)
+        velocity_error = self.unpad(FlowMatching.loss(self.action_expert, target, cond.memory, cond.memory_bias, noise, time))
         main = masked_mean(velocity_error.mean(-1), valid)  # mean over action dims, then valid steps
         parts = {"loss_main": main}
         total = main
@@ -222,13 +245,13 @@ class DexVLAModel(nn.Module):
     def sample_actions(
         self, batch: dict[str, Tensor], noise: Tensor | None = None, reference: bool = False
     ) -> tuple[Tensor, Tensor | None]:
-        """Normalised action chunk (B, H, A) integrated from `noise` (B, H, A), and the tactile gate (B,).
+        """Normalised action chunk (B, H, A) integrated from `noise` (B, H, A; padded_dim wide with padding), and the tactile gate (B,).
 
         reference=True: the unoptimised path (language padding kept, LeRobot's Euler loop over the
         expert's forward), same outputs within float rounding; for tests and benchmarks."""
         cond = self.encode(batch, trim_language=not reference)
         b = cond.memory.shape[0]
-        shape = (b, self.config.chunk_size, self.config.action_dim)
+        shape = (b, self.config.chunk_size, self.config.padded_dim or self.config.action_dim)
         if noise is None:
             noise = torch.randn(shape, device=cond.memory.device)
         elif tuple(noise.shape) != shape:
@@ -236,7 +259,7 @@ class DexVLAModel(nn.Module):
         actions = FlowMatching.sample(
             self.action_expert, cond.memory, cond.memory_bias, noise, self.config.num_inference_steps, reference
         )
-        return actions, cond.tactile_gate
+        return self.unpad(actions), cond.tactile_gate
 
 
 @functools.lru_cache(maxsize=1)

@@ -1,0 +1,52 @@
+"""Stage `base_model`: DexVLA pretrained on every base_data embodiment, the project's pi0 stand-in that
+every SFT starts from (docs/policy.md, "The base model").
+
+    python -m stages.base_model
+
+Handheld and arm-hand datasets of both hands train one policy: state and action are padded into the
+shared [arm | hand] layout after each dataset's own normalisation, a camera an embodiment lacks gives
+no tokens, every step is a batch of one embodiment (drawn by training frames). The camera encoders
+train. Writes models/base_model/ (pretrained_model/ with the processors of the arm-hand Xhand
+embodiment and embodiments.json; train_curve.csv; train_summary.json) and reports/base_model/.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+
+import torch
+
+from pipeline import paths
+from pipeline.artifacts import read_curve, wall_time_s, write_curve, write_report
+from pipeline.errors import exit_on_error
+from pipeline.policies.dexvla import DexVLAConfig
+from pipeline.policies.pretrain import pretrain
+from pipeline.policies.train import CURVE_COLUMNS, CURVE_FILE
+from pipeline.seeding import derive_seed
+from stages._common import parse
+
+HEADLINE = ("val_loss",)  # throughput, per-embodiment counts: report.json
+
+
+def main() -> None:
+    _, params = parse(__doc__)
+    cfg = params.base_model
+    torch.set_num_threads(cfg.torch_threads)
+    policy = DexVLAConfig(cameras=None, tactile="none", optimizer_lr=cfg.lr, scheduler_decay_steps=cfg.steps,
+                          train_autocast=cfg.train_autocast, device="cpu")  # fmt: skip
+    summary = pretrain(
+        policy, paths.base_data_datasets(params.base_data), paths.BASE_MODEL, steps=cfg.steps, batch_size=cfg.batch_size,
+        seed=derive_seed(params.seed, "base_model"), val_fraction=cfg.val_fraction, log_every=cfg.eval_every,
+    )  # fmt: skip
+    curve = read_curve(f"{paths.BASE_MODEL}/{CURVE_FILE}", summary["steps"])
+    write_curve(paths.BASE_MODEL_CURVE, curve, CURVE_COLUMNS)
+    report = {k: summary[k] for k in ("steps", "batch_size", "layout_width", "train_loss", "val_loss", "n_parameters", "embodiments")}
+    report |= {"samples_per_s": round(summary["samples_per_s"], 1), "compute_samples_per_s": round(summary["compute_samples_per_s"], 1),
+               "config": asdict(cfg), "wall_time_s": wall_time_s()}  # fmt: skip
+    write_report(report, paths.BASE_MODEL_REPORTS.report, paths.BASE_MODEL_REPORTS.metrics, HEADLINE)
+    print(json.dumps({k: report[k] for k in ("val_loss", "samples_per_s", "wall_time_s")}))
+
+
+if __name__ == "__main__":
+    exit_on_error(main)
