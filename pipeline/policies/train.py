@@ -204,6 +204,7 @@ def train(
     frame_cache: bool | str | Path = True,
     keep: str = "last",
     tactile_encoder: str | Path | None = None,
+    episodes: Sequence[int] | None = None,
 ) -> TrainResult:
     """Train a LeRobot policy (built with LeRobot's own make_policy) on a LeRobot dataset.
 
@@ -214,6 +215,8 @@ def train(
             (step, train_loss, val_loss, lr) and `train_summary.json` for DVC plots / metrics.
         steps: optimiser steps in total (a resumed run continues up to this number).
         val_episodes: episodes held out for validation: a count drawn from `seed`, or explicit indices.
+        episodes: the dataset's episodes to use at all (e.g. its successful ones); None = every episode.
+            Training and validation episodes are both drawn from them.
         checkpoint_every: save a resumable checkpoint every this many steps (0 = only at the end).
         resume: continue from `out_dir/checkpoints/last` (weights, optimiser, scheduler, RNG, data order).
         init_from: SFT from a base checkpoint: matching tensors load, the rest start fresh (see InitReport).
@@ -242,7 +245,15 @@ def train(
         root = Path(dataset)
         repo_id = repo_id or f"local/{root.name}"
     meta = LeRobotDatasetMetadata(repo_id, root=root)
-    train_eps, val_eps = split_episodes(meta.total_episodes, val_episodes, seed)
+    pool = list(range(meta.total_episodes)) if episodes is None else sorted({int(e) for e in episodes})
+    if any(not 0 <= e < meta.total_episodes for e in pool) or not pool:
+        raise ConfigError(f"episodes={list(episodes or [])[:10]} must be a non-empty set of episode indices of {root} (0..{meta.total_episodes - 1})")
+    if isinstance(val_episodes, int):
+        picked_train, picked_val = split_episodes(len(pool), val_episodes, seed)
+        train_eps, val_eps = [pool[i] for i in picked_train], [pool[i] for i in picked_val]
+    else:
+        train_eps, val_eps = split_episodes(meta.total_episodes, val_episodes, seed)
+        train_eps = [e for e in train_eps if e in set(pool)]
     log_every = log_every or max(1, steps // 50)
 
     cfg = copy.deepcopy(policy_config)

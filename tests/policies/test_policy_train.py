@@ -217,3 +217,11 @@ def test_best_validation_loss_is_kept_not_the_last(tiny, hand_dataset, tmp_path)
     assert all(torch.equal(best_weights[k], v) for k, v in _weights(tmp_path / "run").items())
     with pytest.raises(ConfigError, match="val_episodes"):
         train(config, hand_dataset, tmp_path / "r2", steps=2, keep="best_val", progress=False)
+
+
+def test_an_episode_subset_is_all_it_trains_and_validates_on(tiny, hand_dataset, tmp_path) -> None:
+    result = train(tiny(tactile="none", cameras=["wrist"]), hand_dataset, tmp_path / "run", steps=2, batch_size=4, val_episodes=1,
+                   episodes=[1, 3, 4], progress=False)  # fmt: skip
+    assert sorted(result.train_episodes + result.val_episodes) == [1, 3, 4] and len(result.val_episodes) == 1
+    with pytest.raises(ConfigError, match="episodes="):
+        train(tiny(tactile="none", cameras=["wrist"]), hand_dataset, tmp_path / "bad", steps=1, episodes=[9], progress=False)
