@@ -162,6 +162,18 @@ hand_vla_eval:            # the evaluation plan of DexGrasp-VLA (docs/hand_vla_e
   load_start_s: 9.5        # from 9.5 s to the end (13 s)
   workers: 0
 
+pi_uni_probe:             # early check: the arm-hand policy (enhance on, no tactile) from the base on teleop_demo's successes
+  steps: 2000
+  batch_size: 32
+  lr: 3.0e-4
+  val_episodes: 6
+  eval_every: 100
+  trials: 40                # closed-loop pick-and-place trials, arm_train objects, seeds of their own
+  split: arm_train
+  max_time_s: 30.0
+  workers: 0
+  torch_threads: 2
+
 teleop:                   # the teleop stack: relative motion mapping limits and the live endpoint
   workspace_lo: [-0.20, -0.30, 0.02]   # m, world box the hand target is clamped to
   workspace_hi: [0.30, 0.30, 0.45]

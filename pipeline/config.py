@@ -448,6 +448,34 @@ class HandVLAConfig:
 
 
 @dataclass(frozen=True)
+class PiUniProbeConfig:
+    """The `pi_uni_probe` stage (issue 11, section 7): can the arm-hand policy learn pick-and-place here at all?
+
+    DexVLA with the enhancement on and no tactile is fine-tuned from the base on the SFT path on the
+    successful episodes of data/teleop_demo/shared_autonomy, then drives arm and hand in `trials`
+    closed-loop pick-and-place trials on `split` objects with seeds of their own (`max_time_s` each).
+    A measurement, not a target.
+    """
+
+    steps: int = 2000
+    batch_size: int = 32
+    lr: float = 3e-4
+    val_episodes: int = 6
+    eval_every: int = 100
+    trials: int = 40
+    split: str = "arm_train"
+    max_time_s: float = 30.0
+    workers: int = 0
+    torch_threads: int = 2
+
+    def __post_init__(self) -> None:
+        _check(self.steps >= 1 and self.batch_size >= 1 and self.eval_every >= 1 and self.trials >= 1,
+               "pi_uni_probe.steps/batch_size/eval_every/trials", "must be >= 1", (self.steps, self.batch_size, self.eval_every, self.trials))  # fmt: skip
+        _check(self.val_episodes >= 1, "pi_uni_probe.val_episodes", "must be >= 1", self.val_episodes)
+        _check(self.max_time_s > 0, "pi_uni_probe.max_time_s", "must be > 0", self.max_time_s)
+
+
+@dataclass(frozen=True)
 class HandVLAEvalConfig:
     """The `hand_vla_eval` plan (docs/hand_vla_eval.md): trial counts, fixed before any result, and
     the occlusion protocol. Every policy gets the same trials (scene, objects, operator, seeds).
@@ -633,6 +661,7 @@ class Params:
     base_model: BaseModelConfig = field(default_factory=BaseModelConfig)
     hand_vla: HandVLAConfig = field(default_factory=HandVLAConfig)
     hand_vla_eval: HandVLAEvalConfig = field(default_factory=HandVLAEvalConfig)
+    pi_uni_probe: PiUniProbeConfig = field(default_factory=PiUniProbeConfig)
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     teleop_demo: TeleopDemoConfig = field(default_factory=TeleopDemoConfig)
     operator_model: OperatorTimeModel = field(default_factory=OperatorTimeModel)

@@ -149,6 +149,12 @@ SUMMARY_MD = "reports/summary.md"
 SUMMARY_PLOT = "reports/summary.png"
 SUMMARY_ROWS = "reports/summary_rows.csv"  # the measured rows, for `dvc plots diff`
 
+# pi_uni_probe: the early arm-hand check (DexVLA, enhance on, from the base, on teleop_demo's successes)
+PI_UNI_PROBE_MODEL = "models/pi_uni_probe"
+PI_UNI_PROBE = stage_reports("pi_uni_probe")
+PI_UNI_PROBE_CURVE = "reports/pi_uni_probe/curve.csv"
+PI_UNI_PROBE_STAGING = "data/staging/pi_uni_probe"  # finished trials, so an interrupted probe resumes
+
 STAGE_REPORTS = {"hand_vla_eval": HAND_VLA_EVAL}  # stages whose report is not reports/<stage>/
 
 
