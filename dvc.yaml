@@ -913,6 +913,114 @@ stages:
       - reports/bench/session_logs.metrics.json:
           cache: false
 
+  pi_uni_probe:
+    cmd: python -m stages.pi_uni_probe
+    deps:
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/derive.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/read.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/eval/__init__.py
+      - pipeline/eval/pi_uni_probe.py
+      - pipeline/eval/stats.py
+      - pipeline/guard.py
+      - pipeline/operators/__init__.py
+      - pipeline/operators/hand_teleop.py
+      - pipeline/operators/tremor.py
+      - pipeline/operators/vr_operator.py
+      - pipeline/operators/workload.py
+      - pipeline/parallel/__init__.py
+      - pipeline/parallel/dask.py
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla/__init__.py
+      - pipeline/policies/dexvla/action_chunks.py
+      - pipeline/policies/dexvla/configuration_dexvla.py
+      - pipeline/policies/dexvla/enhancement.py
+      - pipeline/policies/dexvla/features.py
+      - pipeline/policies/dexvla/finetune.py
+      - pipeline/policies/dexvla/flow_matching.py
+      - pipeline/policies/dexvla/language.py
+      - pipeline/policies/dexvla/modeling_dexvla.py
+      - pipeline/policies/dexvla/processor_dexvla.py
+      - pipeline/policies/dexvla/tactile_routing.py
+      - pipeline/policies/dexvla/token_cache.py
+      - pipeline/policies/dexvla/transformer.py
+      - pipeline/policies/dexvla/vision.py
+      - pipeline/policies/frame_cache.py
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/pretrain.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_dataset.py
+      - pipeline/policies/tactile_features.py
+      - pipeline/policies/train.py
+      - pipeline/policies/training.py
+      - pipeline/rollout/__init__.py
+      - pipeline/rollout/collect.py
+      - pipeline/rollout/pick_place.py
+      - pipeline/seeding.py
+      - pipeline/sessionlog/__init__.py
+      - pipeline/sessionlog/format.py
+      - pipeline/sessionlog/recorder.py
+      - pipeline/sessionlog/schemas.py
+      - pipeline/sessionlog/video.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/arm.py
+      - pipeline/sim/cameras.py
+      - pipeline/sim/contacts.py
+      - pipeline/sim/env.py
+      - pipeline/sim/hand.py
+      - pipeline/sim/hands
+      - pipeline/sim/health.py
+      - pipeline/sim/object_geometry.py
+      - pipeline/sim/object_kinds.py
+      - pipeline/sim/objects.py
+      - pipeline/sim/physics.py
+      - pipeline/sim/scenes.py
+      - pipeline/sim/success.py
+      - pipeline/sim/tactile.py
+      - pipeline/sim/ur3e_constants.py
+      - pipeline/sim/world.py
+      - pipeline/teleop/__init__.py
+      - pipeline/teleop/arm_slot.py
+      - pipeline/teleop/copilot.py
+      - pipeline/teleop/mapping.py
+      - pipeline/teleop/messages.py
+      - pipeline/teleop/session.py
+      - data/teleop_demo/shared_autonomy
+      - models/base_model
+      - data/objects/catalog.parquet
+      - pipeline/__init__.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/pi_uni_probe.py
+    params:
+      - seed
+      - sim
+      - pi_uni_probe
+    outs:
+      - models/pi_uni_probe
+      - reports/pi_uni_probe/report.json:
+          cache: false
+    metrics:
+      - reports/pi_uni_probe/metrics.json:
+          cache: false
+    plots:
+      - reports/pi_uni_probe/curve.csv:
+          cache: false
+
   bench_dag:
     cmd: python -m benchmarks.dag
     deps:
@@ -924,6 +1032,7 @@ stages:
       - reports/hand_vla/train/none/report.json
       - reports/base_data/report.json
       - reports/base_model/report.json
+      - reports/pi_uni_probe/report.json
       - reports/objects/report.json
       - reports/grasp_check/report.json
       - reports/hand_demos/report.json
@@ -962,6 +1071,7 @@ stages:
   report:
     cmd: python -m stages.report
     deps:
+      - reports/pi_uni_probe/report.json
       - reports/hand_vla/report.json
       - reports/grasp_check/report.json
       - reports/lstm_hand_eval/report.json

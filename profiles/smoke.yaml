@@ -38,6 +38,12 @@ hand_vla:
 hand_vla_eval:
   clutter_trials: [[hand_train, 2], [unseen, 1]]
   occlusion_trials: 1
+pi_uni_probe:
+  steps: 4
+  eval_every: 2
+  val_episodes: 1
+  trials: 2
+  max_time_s: 3.0
 teleop_demo:
   repeats: 1
   max_objects: 2

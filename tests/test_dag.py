@@ -65,6 +65,8 @@ def test_dvc_repro_smoke_profile(tmp_path):
     base = read("reports/base_data/report.json")
     assert set(base["embodiments"]) == {"handheld_xhand", "arm_xhand", "handheld_coupled6"} and base["attempts"] == 4
     assert read("reports/base_model/report.json")["layout_width"] == 18
+    probe = read("reports/pi_uni_probe/report.json")
+    assert probe["success"]["trials"] == 2 and sum(probe["failure_modes"].values()) == 2
     assert read("reports/hand_vla_features/report.json")["frames"] == read("reports/hand_vla_demos/report.json")["frames"]
     assert read("reports/bench/teleop.json")["ik_solve"]["n"] > 0
     assert read("reports/bench/sim.json")["results"]["handheld_holding"]["ticks_per_s_tactile_on"] > 0

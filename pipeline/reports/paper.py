@@ -109,10 +109,23 @@ def _hand_vla(policy: str, protocol: str, split: str | None = None) -> Callable[
             return None
         trials = {(t["split"], t["trial"]): bool(t["success"]) for t in r["trials"]
                   if t["policy"] == policy and t["protocol"] == protocol and split in (None, t["split"])}  # fmt: skip
-        init = "trained from scratch (no base model yet)" if "scratch" in r.get("init", "scratch") else "SFT from the base model"
+        if policy.endswith("_scratch") or r.get("init", "scratch") == "scratch":
+            init = "trained from scratch"
+        elif policy.endswith("_full"):
+            init = "full fine-tuning from the base model"
+        else:
+            init = "SFT from the base model (frozen vision)"
         return Ours.rate(trials, f"handheld, {SIMULATED}; {init}") if trials else None
 
     return source
+
+
+def _pi_uni_probe(reports: Reports) -> Ours | None:
+    r = reports.get("pi_uni_probe")
+    if not r:
+        return None
+    note = f"arm-hand DexVLA (enhance) from the base on {r['training']['episodes']} shared-autonomy sessions, arm_train pick-and-place, {SIMULATED}"
+    return Ours.rate({t["index"]: bool(t["success"]) for t in r["trials"]}, note)
 
 
 def _grasp_check(reports: Reports) -> Ours | None:
@@ -178,4 +191,6 @@ PIPELINE_ROWS: tuple[PaperRow, ...] = (
        _hand_vla("vla_force_spatial_full", "clutter")),
     _P("pipeline", "lstm_clutter", "LSTM expert in clutter (triggered at the pre-grasp)", None, "%", "hand_vla_eval",
        _hand_vla("lstm", "clutter")),
+    _P("pipeline", "pi_uni_probe", "early arm-hand check: DexVLA (enhance, no tactile) from the base, 40 pick-and-place trials", None, "%",
+       "pi_uni_probe", _pi_uni_probe),
 )  # fmt: skip

@@ -1,0 +1,110 @@
+"""The early arm-hand check (issue 11, section 7): can a compact VLA learn arm-hand pick-and-place from
+about 60 demonstrations on this CPU at all?
+
+DexVLA with the Arm-Hand Feature Enhancement on and no tactile, fine-tuned from the base model on the
+successful sessions of data/teleop_demo/shared_autonomy, drives both the UR3e (joint targets, the
+first 6 action dims) and the hand (the rest) in closed-loop pick-and-place. A trial is the pick_place
+scene of one `arm_train` object with a seed of its own (stream `pi_uni_probe`, disjoint from every
+collection seed); it succeeds when the object comes to rest inside the target region with the hand
+let go (`placed`), physics stable, within `max_time_s`. The cameras render only on the ticks where
+the policy plans. A measurement, not a target.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipeline.codegraph import code_digest
+from pipeline.config import PiUniProbeConfig, SimConfig
+from pipeline.control.slots import GuardedPolicy
+from pipeline.policies.lerobot_slot import ARM_DOF, ArmView, HandView, load_policy
+from pipeline.rollout.collect import file_digest, resumable_map
+from pipeline.rollout.pick_place import task_text
+from pipeline.seeding import derive_seed, rng
+from pipeline.sim.env import DexEnv, EnvOptions, object_in_hand
+from pipeline.sim.objects import Catalog, cached_catalog
+
+STREAM = "pi_uni_probe"
+
+
+@dataclass(frozen=True)
+class ProbeTrial:
+    index: int
+    object: str
+    seed: int
+
+
+def plan_probe(cfg: PiUniProbeConfig, catalog: Catalog, seed: int) -> list[ProbeTrial]:
+    """`cfg.trials` trials cycling over the split's objects in a seeded order (every object equally often, +-1)."""
+    names = catalog.names(cfg.split)
+    order = [names[int(i)] for i in rng(seed, STREAM, "order").permutation(len(names))]
+    return [ProbeTrial(k, order[k % len(order)], derive_seed(seed, STREAM, order[k % len(order)], k // len(order))) for k in range(cfg.trials)]
+
+
+def run_trial(sim: SimConfig, catalog_path: str, policy_path: str, max_time_s: float, trial: ProbeTrial) -> dict[str, Any]:
+    """One closed-loop trial: the policy drives arm and hand from the ready pose; stops once placed."""
+    env = DexEnv(replace(sim, render=True, tactile=True), cached_catalog(catalog_path),
+                 EnvOptions(mode="arm", scene="pick_place", max_time_s=max_time_s + 5))  # fmt: skip
+    try:
+        obs, _ = env.reset(seed=derive_seed(trial.seed, "scene"), options={"objects": [trial.object]})
+        shared = load_policy(policy_path, task_text(trial.object), seed=trial.seed)  # one chunk queue for both limbs
+        n_hand = env.hand.n_actuators
+        arm = GuardedPolicy(ArmView(shared, n_hand), ARM_DOF, "arm_target")
+        hand = GuardedPolicy(HandView(shared, n_hand), n_hand, "hand_target")
+        arm.reset(trial.seed)
+        start = obs["object_pose"][:3].astype(float).copy()
+        ticks, first = int(round(max_time_s * sim.control_hz)), {}
+        info: dict[str, Any] = {}
+        for tick in range(ticks):
+            command = {"arm": arm.act(obs), "hand": hand.act(obs)}
+            env.render_images = shared.reads_observation()  # the next observation is rendered only if the policy will plan on it
+            obs, _, _, _, info = env.step(command)
+            s = info["success"]
+            for key in ("grasped", "lifted", "placed"):
+                if s[key] and key not in first:
+                    first[key] = round((tick + 1) / sim.control_hz, 3)
+            if s["placed"] or info["physics"]["unstable"]:
+                break
+        end = obs["object_pose"][:3].astype(float)
+        unstable = bool(info["physics"]["unstable"])
+        return {
+            "index": trial.index, "object": trial.object, "seed": trial.seed, "success": bool(info["success"]["placed"]) and not unstable,
+            "sim_unstable": unstable, "first_s": first, "grasped_ever": "grasped" in first, "lifted_ever": "lifted" in first,
+            "object_moved_m": round(float(np.linalg.norm(end[:2] - start[:2])), 4),
+            "object_in_hand_m": round(float(np.linalg.norm(object_in_hand(obs))), 4), "duration_s": round((tick + 1) / sim.control_hz, 3),
+            "rejected_actions": int(arm.rejected + hand.rejected),
+        }  # fmt: skip
+    finally:
+        env.close()
+
+
+def failure_mode(row: dict[str, Any]) -> str:
+    """What a failed trial shows, from its signals: never touched, touched but never grasped, grasped
+    but never lifted, lifted but not placed (dropped or carried elsewhere), or unstable physics."""
+    if row["success"]:
+        return "placed"
+    if row["sim_unstable"]:
+        return "sim_unstable"
+    if row["lifted_ever"]:
+        return "lifted, not placed"
+    if row["grasped_ever"]:
+        return "grasped, never lifted"
+    return "pushed, never grasped" if row["object_moved_m"] > 0.01 else "never reached the object"
+
+
+def evaluate_probe(sim: SimConfig, catalog_path: str | Path, policy_path: str | Path, cfg: PiUniProbeConfig, trials: list[ProbeTrial],
+                   workers: int, staging: str | Path) -> list[dict[str, Any]]:  # fmt: skip
+    """Every trial in parallel workers, kept in `staging` as it finishes (salted with the code and the checkpoint)."""
+    files = sorted(p for p in Path(policy_path).rglob("*") if p.is_file())
+    salt = code_digest(__name__, "pipeline.policies.lerobot_slot") + file_digest(*files)
+    jobs = [(sim, str(catalog_path), str(policy_path), cfg.max_time_s, t) for t in trials]
+    rows = resumable_map(_job, jobs, workers, staging, "pi_uni probe", salt)
+    return [r | {"failure_mode": failure_mode(r)} for r in rows]
+
+
+def _job(job: tuple) -> dict[str, Any]:
+    return run_trial(*job)

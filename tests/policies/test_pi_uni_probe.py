@@ -1,0 +1,48 @@
+"""pi_uni_probe: its trial plan (every arm_train object, seeds of its own) and one closed-loop trial in
+which one LeRobot arm-hand policy drives both the arm and the hand."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from pipeline.config import Params, PiUniProbeConfig
+from pipeline.eval.pi_uni_probe import ProbeTrial, failure_mode, plan_probe, run_trial
+from pipeline.policies.train import train
+from pipeline.rollout.base_data import base_catalog, plan_base_data
+from pipeline.rollout.pick_place import plan_pick_place
+from pipeline.seeding import derive_seed
+from pipeline.sim.objects import save_catalog
+
+
+def test_plan_covers_arm_train_with_seeds_disjoint_from_every_collection(catalog):
+    params = Params()
+    trials = plan_probe(PiUniProbeConfig(), catalog, 0)
+    assert len(trials) == 40 and {t.object for t in trials} == set(catalog.names("arm_train"))
+    assert plan_probe(PiUniProbeConfig(), catalog, 0) == trials and plan_probe(PiUniProbeConfig(), catalog, 1) != trials
+    ours = {x for t in trials for x in (t.seed, derive_seed(t.seed, "scene"))}
+    collected = {x for s in plan_pick_place(params.teleop_demo, params.hand_demos, catalog, 0) for x in (s.seed, derive_seed(s.seed, "scene"))}
+    collected |= {x for specs in plan_base_data(params, base_catalog(params, catalog)).values() for s in specs for x in (s.seed, derive_seed(s.seed, "scene"))}
+    assert len(ours) == 80 and not ours & collected
+
+
+@pytest.mark.parametrize(("row", "mode"), [
+    ({"success": True, "sim_unstable": False}, "placed"),
+    ({"success": False, "sim_unstable": True}, "sim_unstable"),
+    ({"success": False, "sim_unstable": False, "lifted_ever": True, "grasped_ever": True, "object_moved_m": 0.2}, "lifted, not placed"),
+    ({"success": False, "sim_unstable": False, "lifted_ever": False, "grasped_ever": False, "object_moved_m": 0.05}, "pushed, never grasped"),
+    ({"success": False, "sim_unstable": False, "lifted_ever": False, "grasped_ever": False, "object_moved_m": 0.0}, "never reached the object"),
+])  # fmt: skip
+def test_failure_modes(row, mode):
+    assert failure_mode(row) == mode
+
+
+def test_one_policy_drives_arm_and_hand_in_closed_loop(tiny, armhand_dataset, catalog, tmp_path):
+    policy = train(tiny(tactile="none", feature_enhancement=True), armhand_dataset, tmp_path / "run", steps=1, batch_size=4, progress=False)
+    save_catalog(catalog.df, tmp_path / "catalog.parquet")
+    sim = replace(Params().sim, image_height=48, image_width=64)
+    trial = ProbeTrial(0, catalog.names("arm_train")[0], 123)
+    row = run_trial(sim, str(tmp_path / "catalog.parquet"), str(policy.pretrained_dir), 0.5, trial)
+    assert row["duration_s"] == pytest.approx(0.5) and row["rejected_actions"] == 0 and not row["sim_unstable"]
+    assert row["object"] == trial.object and row["success"] is False  # half a second of an untrained policy places nothing
