@@ -1009,6 +1009,16 @@ stages:
     params:
       - seed
       - sim
+      - hand_demos
+      - teleop
+      - teleop_demo.operator_reaction_delay_s
+      - teleop_demo.operator_mean_speed_m_s
+      - teleop_demo.operator_overshoot
+      - teleop_demo.operator_position_error_m
+      - teleop_demo.operator_misjudge_prob
+      - teleop_demo.operator_misjudge_m
+      - teleop_demo.operator_tremor_m
+      - teleop_demo.operator_tremor_hz
       - pi_uni_probe
     outs:
       - models/pi_uni_probe

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import time
-from collections import Counter
 from dataclasses import asdict
 
 import torch
@@ -22,14 +21,14 @@ from pipeline import paths
 from pipeline.artifacts import read_curve, wall_time_s, write_curve, write_report
 from pipeline.data.read import episode_rows
 from pipeline.errors import DatasetError, exit_on_error
-from pipeline.eval.pi_uni_probe import evaluate_probe, plan_probe
-from pipeline.eval.stats import rate_summary
+from pipeline.eval.pi_uni_probe import evaluate_probe, plan_probe, summarise_probe
 from pipeline.parallel import worker_count
 from pipeline.policies.dexvla import DexVLAConfig
 from pipeline.policies.pretrain import base_layout
 from pipeline.policies.train import CURVE_COLUMNS, CURVE_FILE, train
 from pipeline.seeding import derive_seed
 from pipeline.sim.objects import load_catalog
+from pipeline.teleop.mapping import MappingLimits
 from stages._common import parse
 
 HEADLINE = ("success.rate", "val_loss")
@@ -51,15 +50,17 @@ def main() -> None:
     train_s = time.perf_counter() - t0
     write_curve(paths.PI_UNI_PROBE_CURVE, read_curve(result.out_dir / CURVE_FILE, result.steps), CURVE_COLUMNS)
     trials = plan_probe(cfg, load_catalog(paths.CATALOG), params.seed)
-    rows = evaluate_probe(params.sim, paths.CATALOG, result.pretrained_dir, cfg, trials, worker_count(cfg.workers), paths.PI_UNI_PROBE_STAGING)
-    report = {
-        "success": rate_summary(sum(r["success"] for r in rows), len(rows)), "val_loss": result.val_loss,
-        "failure_modes": dict(Counter(r["failure_mode"] for r in rows).most_common()), "sim_unstable": sum(r["sim_unstable"] for r in rows),
+    ranges = {"operator": params.teleop_demo.operator_ranges(), "controller": params.hand_demos.ranges("controller")}
+    rows = evaluate_probe(params.sim, paths.CATALOG, result.pretrained_dir, cfg, trials, MappingLimits.from_config(params.teleop), ranges,
+                          worker_count(cfg.workers), paths.PI_UNI_PROBE_STAGING)  # fmt: skip
+    report = summarise_probe(rows) | {
+        "val_loss": result.val_loss,
         "training": {"episodes": len(successes), "train_episodes": len(result.train_episodes), "val_episodes": result.val_episodes,
                      "steps": result.steps, "wall_time_s": round(train_s, 1), "samples_per_s": round(result.samples_per_s, 1), "data_path": result.data_path,
                      "init_tensors": {"loaded": len(result.init.loaded), "new": len(result.init.new)} if result.init else None},
         "config": asdict(cfg), "trials": rows, "wall_time_s": wall_time_s(),
-        "note": "trained on the simulated VR operator's shared-autonomy sessions; the privileged-state reference policy is not built yet",
+        "note": ("trained on the simulated VR operator's shared-autonomy sessions (a model of a person); the reference is that scripted "
+                 "expert on the same trials (privileged state); a learned policy given the object pose instead of images is not built yet"),
     }  # fmt: skip
     write_report(report, paths.PI_UNI_PROBE.report, paths.PI_UNI_PROBE.metrics, HEADLINE)
     print(json.dumps({k: report[k] for k in ("success", "val_loss", "failure_modes", "wall_time_s")}, indent=1))

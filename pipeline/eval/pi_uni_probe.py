@@ -8,10 +8,16 @@ scene of one `arm_train` object with a seed of its own (stream `pi_uni_probe`, d
 collection seed); it succeeds when the object comes to rest inside the target region with the hand
 let go (`placed`), physics stable, within `max_time_s`. The cameras render only on the ticks where
 the policy plans. A measurement, not a target.
+
+Reference on the same trials: the scripted expert that made the demonstrations (the simulated VR
+operator with the force-adaptive copilot, `SCRIPTED`), which reads the object pose from the simulator:
+privileged state, a ceiling for the trial set. A *learned* policy given the object pose instead of
+images is not built yet (the object pose is in the session logs, not in the dataset).
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -19,16 +25,22 @@ from typing import Any
 import numpy as np
 
 from pipeline.codegraph import code_digest
-from pipeline.config import PiUniProbeConfig, SimConfig
+from pipeline.config import PiUniProbeConfig, SimConfig, TeleopDemoConfig
+from pipeline.control.force_adaptive import sample_params as controller_params
 from pipeline.control.slots import GuardedPolicy
+from pipeline.eval.stats import paired_comparison, rate_summary
+from pipeline.operators.hand_teleop import HandTeleopParams
+from pipeline.operators.vr_operator import sample_params as vr_params
 from pipeline.policies.lerobot_slot import ARM_DOF, ArmView, HandView, load_policy
 from pipeline.rollout.collect import file_digest, resumable_map
-from pipeline.rollout.pick_place import task_text
+from pipeline.rollout.pick_place import PickPlaceSpec, run_pick_place, task_text
 from pipeline.seeding import derive_seed, rng
 from pipeline.sim.env import DexEnv, EnvOptions, object_in_hand
 from pipeline.sim.objects import Catalog, cached_catalog
+from pipeline.teleop.mapping import MappingLimits
 
 STREAM = "pi_uni_probe"
+POLICY, SCRIPTED = "pi_uni_probe", "scripted_expert"  # the rows' `policy`
 
 
 @dataclass(frozen=True)
@@ -82,6 +94,21 @@ def run_trial(sim: SimConfig, catalog_path: str, policy_path: str, max_time_s: f
         env.close()
 
 
+def run_scripted_trial(sim: SimConfig, catalog_path: str, limits: MappingLimits, max_time_s: float, ranges: dict[str, Any],
+                       trial: ProbeTrial) -> dict[str, Any]:  # fmt: skip
+    """The same trial by the scripted expert (simulated VR operator, force-adaptive copilot: privileged state)."""
+    r = rng(trial.seed, "scripted_expert")
+    spec = PickPlaceSpec(trial.index, "shared", trial.object, 0, trial.seed, vr_params(r, ranges["operator"]),
+                         controller_params(r, ranges["controller"]), HandTeleopParams(), TeleopDemoConfig().log_epoch)  # fmt: skip
+    m = run_pick_place(sim, cached_catalog(catalog_path), spec, limits, max_time_s).meta
+    s, unstable = m["signals"], bool(m["health"]["unstable"])
+    return {
+        "index": trial.index, "object": trial.object, "seed": trial.seed, "success": bool(m["success"]), "sim_unstable": unstable,
+        "grasped_ever": bool(s.get("held")), "lifted_ever": bool(s.get("held")),  # held: grasped and lifted for a while (latched)
+        "object_moved_m": None, "duration_s": m["duration_s"], "rejected_actions": 0,
+    }  # fmt: skip
+
+
 def failure_mode(row: dict[str, Any]) -> str:
     """What a failed trial shows, from its signals: never touched, touched but never grasped, grasped
     but never lifted, lifted but not placed (dropped or carried elsewhere), or unstable physics."""
@@ -93,18 +120,41 @@ def failure_mode(row: dict[str, Any]) -> str:
         return "lifted, not placed"
     if row["grasped_ever"]:
         return "grasped, never lifted"
-    return "pushed, never grasped" if row["object_moved_m"] > 0.01 else "never reached the object"
+    moved = row.get("object_moved_m")
+    if moved is None:
+        return "never lifted"
+    return "pushed, never grasped" if moved > 0.01 else "never reached the object"
 
 
-def evaluate_probe(sim: SimConfig, catalog_path: str | Path, policy_path: str | Path, cfg: PiUniProbeConfig, trials: list[ProbeTrial],
-                   workers: int, staging: str | Path) -> list[dict[str, Any]]:  # fmt: skip
-    """Every trial in parallel workers, kept in `staging` as it finishes (salted with the code and the checkpoint)."""
+def evaluate_probe(
+    sim: SimConfig, catalog_path: str | Path, policy_path: str | Path, cfg: PiUniProbeConfig, trials: list[ProbeTrial], limits: MappingLimits,
+    ranges: dict[str, Any], workers: int, staging: str | Path,
+) -> list[dict[str, Any]]:  # fmt: skip
+    """Every trial by the policy and by the scripted expert, in parallel workers, kept in `staging` as it
+    finishes (salted with the code and the checkpoint). `ranges`: {"operator": ..., "controller": ...}."""
     files = sorted(p for p in Path(policy_path).rglob("*") if p.is_file())
-    salt = code_digest(__name__, "pipeline.policies.lerobot_slot") + file_digest(*files)
-    jobs = [(sim, str(catalog_path), str(policy_path), cfg.max_time_s, t) for t in trials]
+    salt = code_digest(__name__, "pipeline.policies.lerobot_slot", "pipeline.rollout.pick_place") + file_digest(*files)
+    jobs = [(POLICY, (sim, str(catalog_path), str(policy_path), cfg.max_time_s, t)) for t in trials]
+    jobs += [(SCRIPTED, (sim, str(catalog_path), limits, cfg.max_time_s, ranges, t)) for t in trials]
     rows = resumable_map(_job, jobs, workers, staging, "pi_uni probe", salt)
-    return [r | {"failure_mode": failure_mode(r)} for r in rows]
+    return [r | {"policy": name, "failure_mode": failure_mode(r)} for (name, _), r in zip(jobs, rows, strict=True)]
 
 
-def _job(job: tuple) -> dict[str, Any]:
-    return run_trial(*job)
+def _job(job: tuple[str, tuple]) -> dict[str, Any]:
+    name, args = job
+    return run_trial(*args) if name == POLICY else run_scripted_trial(*args)
+
+
+def summarise_probe(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The policy's success (Wilson 95 %) and failure modes, the scripted expert's on the same trials, McNemar between them."""
+    ours, expert = ([r for r in rows if r["policy"] == name] for name in (POLICY, SCRIPTED))
+    modes = lambda rs: dict(Counter(r["failure_mode"] for r in rs).most_common())  # noqa: E731
+    return {
+        "success": rate_summary(sum(r["success"] for r in ours), len(ours)), "failure_modes": modes(ours),
+        "sim_unstable": sum(r["sim_unstable"] for r in rows),
+        "scripted_expert": {
+            "success": rate_summary(sum(r["success"] for r in expert), len(expert)), "failure_modes": modes(expert),
+            "mcnemar_vs_policy": paired_comparison({r["index"]: r["success"] for r in ours}, {r["index"]: r["success"] for r in expert}),
+            "what": "the simulated VR operator and force-adaptive copilot that made the demonstrations: privileged state",
+        },
+    }  # fmt: skip

@@ -125,7 +125,7 @@ def _pi_uni_probe(reports: Reports) -> Ours | None:
     if not r:
         return None
     note = f"arm-hand DexVLA (enhance) from the base on {r['training']['episodes']} shared-autonomy sessions, arm_train pick-and-place, {SIMULATED}"
-    return Ours.rate({t["index"]: bool(t["success"]) for t in r["trials"]}, note)
+    return Ours.rate({t["index"]: bool(t["success"]) for t in r["trials"] if t["policy"] == "pi_uni_probe"}, note)
 
 
 def _grasp_check(reports: Reports) -> Ours | None:

@@ -8,12 +8,13 @@ from dataclasses import replace
 import pytest
 
 from pipeline.config import Params, PiUniProbeConfig
-from pipeline.eval.pi_uni_probe import ProbeTrial, failure_mode, plan_probe, run_trial
+from pipeline.eval.pi_uni_probe import ProbeTrial, failure_mode, plan_probe, run_scripted_trial, run_trial
 from pipeline.policies.train import train
 from pipeline.rollout.base_data import base_catalog, plan_base_data
 from pipeline.rollout.pick_place import plan_pick_place
 from pipeline.seeding import derive_seed
 from pipeline.sim.objects import save_catalog
+from pipeline.teleop.mapping import MappingLimits
 
 
 def test_plan_covers_arm_train_with_seeds_disjoint_from_every_collection(catalog):
@@ -46,3 +47,7 @@ def test_one_policy_drives_arm_and_hand_in_closed_loop(tiny, armhand_dataset, ca
     row = run_trial(sim, str(tmp_path / "catalog.parquet"), str(policy.pretrained_dir), 0.5, trial)
     assert row["duration_s"] == pytest.approx(0.5) and row["rejected_actions"] == 0 and not row["sim_unstable"]
     assert row["object"] == trial.object and row["success"] is False  # half a second of an untrained policy places nothing
+
+    ranges = {"operator": Params().teleop_demo.operator_ranges(), "controller": Params().hand_demos.ranges("controller")}
+    scripted = run_scripted_trial(sim, str(tmp_path / "catalog.parquet"), MappingLimits.from_config(Params().teleop), 1.0, ranges, trial)
+    assert scripted["seed"] == 123 and scripted["success"] is False and failure_mode(scripted) == "never lifted"  # 1 s: still reaching
