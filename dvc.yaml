@@ -773,6 +773,7 @@ stages:
   bench_policy:
     cmd: python -m benchmarks.policy
     deps:
+      - pipeline/params.py
       - benchmarks/__init__.py
       - benchmarks/policy.py
       - benchmarks/probe.py
@@ -802,6 +803,10 @@ stages:
       - pipeline/sim/hands/coupled_constants.py
       - pipeline/sim/hands/spec.py
       - pipeline/sim/hands/xhand_constants.py
+    params:
+      - bench.policy_iters
+      - bench.policy_e2e_steps
+      - bench.policy_rounds
     outs:
       - reports/bench/policy.json:
           cache: false

@@ -217,3 +217,6 @@ bench:
   parallel_episodes: 64 # hand-demo episodes per backend and worker count (bench_parallel)
   parallel_tasks: 200   # no-op tasks for the per-task overhead
   session_logs: 6       # teleop_demo sessions recorded in every log format (bench_session_logs)
+  policy_iters: 200     # bench_policy: chunk inferences timed per path
+  policy_e2e_steps: 8   # bench_policy: optimiser steps of each end-to-end training run
+  policy_rounds: 3      # bench_policy: rounds of the alternating end-to-end runs (median reported)

@@ -33,6 +33,7 @@ from lerobot.policies.factory import make_pre_post_processors  # noqa: E402
 from benchmarks.probe import machine_probe_us  # noqa: E402
 from pipeline.artifacts import wall_time_s, write_report  # noqa: E402
 from pipeline.errors import exit_on_error  # noqa: E402
+from pipeline.params import load_params  # noqa: E402
 from pipeline.paths import BENCH_POLICY  # noqa: E402
 from pipeline.policies.dexvla import DexVLAConfig, DexVLAPolicy, synthetic  # noqa: E402
 from pipeline.policies.dexvla.modeling_dexvla import cpu_has_bf16  # noqa: E402
@@ -265,13 +266,15 @@ HEADLINE = tuple(
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
+    bench = load_params().bench  # the defaults of the sizes below (the smoke profile makes them small)
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path(BENCH_POLICY.report), help="the full report; its headline figures go beside it as <name>.metrics.json")
-    parser.add_argument("--inference-iters", type=int, default=200)
+    parser.add_argument("--inference-iters", type=int, default=bench.policy_iters)
     parser.add_argument("--train-iters", type=int, default=10)
     parser.add_argument("--batch-size", type=int, default=32)
-    parser.add_argument("--e2e-steps", type=int, default=8, help="steps of each end-to-end run (0 skips them)")
-    parser.add_argument("--rounds", type=int, default=3, help="rounds of the alternating end-to-end runs (the median is reported: a warm round)")
+    parser.add_argument("--e2e-steps", type=int, default=bench.policy_e2e_steps, help="steps of each end-to-end run (0 skips them)")
+    parser.add_argument("--rounds", type=int, default=bench.policy_rounds,
+                        help="rounds of the alternating end-to-end runs (the median is reported: a warm round)")
     parser.add_argument("--sft-study", type=int, default=0, metavar="STEPS", help="also compare frozen-vision SFT with full fine-tuning (steps per run; 0 skips)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)

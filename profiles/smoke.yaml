@@ -53,3 +53,6 @@ bench:
   parallel_episodes: 4
   parallel_tasks: 20
   session_logs: 2
+  policy_iters: 20
+  policy_e2e_steps: 2
+  policy_rounds: 1

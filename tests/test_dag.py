@@ -25,6 +25,7 @@ def _copy_repo(dst: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1500)  # about 4 min on an unloaded machine of this kind, 10 on a slow spell (probe 4.6 us)
 def test_dvc_repro_smoke_profile(tmp_path):
     _copy_repo(tmp_path)
     shutil.rmtree(tmp_path / "reports")  # every report must come from this run
