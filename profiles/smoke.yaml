@@ -31,7 +31,6 @@ base_model:
   steps: 4
   eval_every: 2
 hand_vla:
-  variants: [force_spatial, force_spatial_scratch, force_spatial_full]  # each init path: SFT from base, scratch, full fine-tuning
   steps: 4
   eval_every: 2
   val_episodes: 1

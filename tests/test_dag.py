@@ -55,7 +55,8 @@ def test_dvc_repro_smoke_profile(tmp_path):
     assert len(list((tmp_path / "data/teleop_demo/logs").glob("*.mcap"))) == 4
     assert (tmp_path / "data/teleop_demo/shared_autonomy/meta/info.json").is_file()
     vla = read("reports/hand_vla/report.json")
-    assert set(vla["policies"]) == {"vla_force_spatial", "vla_force_spatial_scratch", "vla_force_spatial_full", "lstm", "force_adaptive"}
+    variants = {"vla_none", "vla_force", "vla_force_spatial", "vla_force_spatial_scratch", "vla_force_spatial_full"}
+    assert set(vla["policies"]) == variants | {"lstm", "force_adaptive"}
     assert (vla["clutter"]["trials_per_policy"], vla["occlusion"]["trials_per_policy"]) == (3, 1)
     assert vla["policies"]["lstm"]["triggered"] and not vla["policies"]["vla_force_spatial"]["triggered"]
     assert (tmp_path / "reports/hand_vla/success.png").stat().st_size > 1000
