@@ -112,7 +112,8 @@ hand_vla_demos:           # the LSTM expert grasps in handheld clutter, approach
 base_data:                # the base model's pretraining corpus: scripted experts, both hands, both modes (docs/policy.md)
   hands: [xhand, coupled6]
   handheld_episodes: [200, 100]  # per hand: the handheld operator + force-adaptive controller, approach recorded (wrist camera)
-  arm_episodes: [100, 50]        # per hand: the VR operator + force-adaptive copilot, pick-and-place (three cameras)
+  arm_episodes: [100, 0]         # per hand: the VR operator + force-adaptive copilot, pick-and-place (three cameras);
+                                 # none with coupled6: its copilot placed 0 of 8 sessions (docs/policy.md)
   procedural_objects: 40    # plain shapes outside the catalog, beside hand_train (never arm_train or unseen)
   procedural_fraction: 0.3  # of targets
   clutter_fraction: 0.5     # of scenes with other objects (handheld: clutter_objects in all; arm: 2-4)

@@ -352,7 +352,7 @@ class BaseDataConfig:
 
     hands: tuple[str, ...] = ("xhand", "coupled6")
     handheld_episodes: tuple[int, ...] = (200, 100)
-    arm_episodes: tuple[int, ...] = (100, 50)
+    arm_episodes: tuple[int, ...] = (100, 0)  # coupled6 in arm mode: its copilot placed 0 of 8 sessions
     procedural_objects: int = 40
     procedural_fraction: float = 0.3
     clutter_fraction: float = 0.5

@@ -23,8 +23,8 @@ def base(catalog):
 def test_plan_covers_every_embodiment_with_corpus_objects_only(base, catalog):
     params = Params()
     plan = plan_base_data(params, base)
-    assert list(plan) == paths.base_embodiments(params.base_data) == ["handheld_xhand", "arm_xhand", "handheld_coupled6", "arm_coupled6"]
-    assert [len(v) for v in plan.values()] == [200, 100, 100, 50]
+    assert list(plan) == paths.base_embodiments(params.base_data) == ["handheld_xhand", "arm_xhand", "handheld_coupled6"]
+    assert [len(v) for v in plan.values()] == [200, 100, 100]
     allowed = set(catalog.names("hand_train")) | set(base.names(PROCEDURAL))
     used = {o for specs in plan.values() for s in specs for o in s.objects}
     assert used <= allowed and not used & (set(catalog.names("arm_train")) | set(catalog.names("unseen")))
@@ -36,7 +36,7 @@ def test_plan_covers_every_embodiment_with_corpus_objects_only(base, catalog):
                        .removesuffix(" to the target region").removesuffix(" on the target")) for t in TEMPLATES[s.mode]) for s in specs)  # fmt: skip
     arm = plan["arm_xhand"]
     assert {s.placement for s in arm} == {"default", "corner", "orientation"} and all(len(s.objects) <= 4 for s in arm)
-    assert len({s.seed for specs in plan.values() for s in specs}) == 450
+    assert len({s.seed for specs in plan.values() for s in specs}) == 400
     assert plan_base_data(params, base_catalog(params, base)) == plan  # deterministic from the seed
 
 
