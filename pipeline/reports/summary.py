@@ -122,12 +122,16 @@ def build(reports: Reports, dag: Mapping[str, Any] | None = None) -> dict[str, A
     return out
 
 
+OWN_HEADLINE = ("hand_vla_eval",)  # stages whose headline metrics already hold their paper rows' rates
+
+
 def metrics(summary: Mapping[str, Any]) -> dict[str, Any]:
     """The headline figures `dvc exp show` / `dvc metrics diff` list: the counts and each measured paper row
-    (the pipeline rows are the producing stages' own metrics already; the DAG time is bench_dag's)."""
+    that its stage's own metrics do not already list (the pipeline rows and hand_vla_eval's rates are
+    those stages' metrics; the DAG time is bench_dag's)."""
     ours: dict[str, dict[str, float]] = {}
     for row in (r for t in summary["tables"] for r in t["rows"]):
-        if row["ours"] is not None:
+        if row["ours"] is not None and row.get("stage") not in OWN_HEADLINE:
             table, key = row["key"].split(".", 1)
             ours.setdefault(table, {})[key] = row["ours"]["value"]
     c = summary["counts"]
