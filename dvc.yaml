@@ -967,6 +967,7 @@ stages:
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
       - pipeline/policies/pretrain.py
+      - pipeline/policies/state_policy.py
       - pipeline/policies/tactile_ae.py
       - pipeline/policies/tactile_dataset.py
       - pipeline/policies/tactile_features.py

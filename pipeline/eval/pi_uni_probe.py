@@ -9,10 +9,13 @@ collection seed); it succeeds when the object comes to rest inside the target re
 let go (`placed`), physics stable, within `max_time_s`. The cameras render only on the ticks where
 the policy plans. A measurement, not a target.
 
-Reference on the same trials: the scripted expert that made the demonstrations (the simulated VR
-operator with the force-adaptive copilot, `SCRIPTED`), which reads the object pose from the simulator:
-privileged state, a ceiling for the trial set. A *learned* policy given the object pose instead of
-images is not built yet (the object pose is in the session logs, not in the dataset).
+Two references on the same trials, both given privileged state instead of images:
+- `SCRIPTED`: the scripted expert that made the demonstrations (the simulated VR operator with the
+  force-adaptive copilot), which reads the object pose from the simulator: a ceiling for the trial set;
+- `STATE`: a learned policy (pipeline/policies/state_policy.py) behaviour-cloned from the same
+  sessions with the same held-out episodes, given the object's pose at the start and the target
+  region from the simulator in place of the cameras. It separates learning the task from learning
+  to see it: the VLA against it is the cost of vision at this data size.
 """
 
 from __future__ import annotations
@@ -28,10 +31,14 @@ from pipeline.codegraph import code_digest
 from pipeline.config import PiUniProbeConfig, SimConfig, TeleopDemoConfig
 from pipeline.control.force_adaptive import sample_params as controller_params
 from pipeline.control.slots import GuardedPolicy
+from pipeline.data.read import episode_rows, open_dataset
+from pipeline.data.schema import ACTION, OBS_STATE
 from pipeline.eval.stats import paired_comparison, rate_summary
 from pipeline.operators.hand_teleop import HandTeleopParams
 from pipeline.operators.vr_operator import sample_params as vr_params
+from pipeline.paths import PI_UNI_PROBE_MODEL, DatasetPaths
 from pipeline.policies.lerobot_slot import ARM_DOF, ArmView, HandView, load_policy
+from pipeline.policies.state_policy import StatePolicy, privileged_inputs
 from pipeline.rollout.collect import file_digest, resumable_map
 from pipeline.rollout.pick_place import PickPlaceSpec, run_pick_place, task_text
 from pipeline.seeding import derive_seed, rng
@@ -40,7 +47,8 @@ from pipeline.sim.objects import Catalog, cached_catalog
 from pipeline.teleop.mapping import MappingLimits
 
 STREAM = "pi_uni_probe"
-POLICY, SCRIPTED = "pi_uni_probe", "scripted_expert"  # the rows' `policy`
+POLICY, SCRIPTED, STATE = "pi_uni_probe", "scripted_expert", "privileged_state"  # the rows' `policy`
+STATE_MODEL = Path(PI_UNI_PROBE_MODEL) / "privileged_state"  # beside the VLA's checkpoints
 
 
 @dataclass(frozen=True)
@@ -57,13 +65,17 @@ def plan_probe(cfg: PiUniProbeConfig, catalog: Catalog, seed: int) -> list[Probe
     return [ProbeTrial(k, order[k % len(order)], derive_seed(seed, STREAM, order[k % len(order)], k // len(order))) for k in range(cfg.trials)]
 
 
-def run_trial(sim: SimConfig, catalog_path: str, policy_path: str, max_time_s: float, trial: ProbeTrial) -> dict[str, Any]:
-    """One closed-loop trial: the policy drives arm and hand from the ready pose; stops once placed."""
-    env = DexEnv(replace(sim, render=True, tactile=True), cached_catalog(catalog_path),
+def run_trial(sim: SimConfig, catalog_path: str, policy_path: str, max_time_s: float, trial: ProbeTrial, state: bool = False) -> dict[str, Any]:
+    """One closed-loop trial: the policy drives arm and hand from the ready pose; stops once placed.
+    `state`: `policy_path` is a privileged-state policy (no camera is rendered), else a LeRobot VLA."""
+    env = DexEnv(replace(sim, render=not state, tactile=True), cached_catalog(catalog_path),
                  EnvOptions(mode="arm", scene="pick_place", max_time_s=max_time_s + 5))  # fmt: skip
     try:
         obs, _ = env.reset(seed=derive_seed(trial.seed, "scene"), options={"objects": [trial.object]})
-        shared = load_policy(policy_path, task_text(trial.object), seed=trial.seed)  # one chunk queue for both limbs
+        if state:
+            shared: Any = StatePolicy(policy_path, privileged_inputs(obs["object_pose"], env.layout.target_region))
+        else:
+            shared = load_policy(policy_path, task_text(trial.object), seed=trial.seed)  # one chunk queue for both limbs
         n_hand = env.hand.n_actuators
         arm = GuardedPolicy(ArmView(shared, n_hand), ARM_DOF, "arm_target")
         hand = GuardedPolicy(HandView(shared, n_hand), n_hand, "hand_target")
@@ -128,33 +140,67 @@ def failure_mode(row: dict[str, Any]) -> str:
 
 def evaluate_probe(
     sim: SimConfig, catalog_path: str | Path, policy_path: str | Path, cfg: PiUniProbeConfig, trials: list[ProbeTrial], limits: MappingLimits,
-    ranges: dict[str, Any], workers: int, staging: str | Path,
+    ranges: dict[str, Any], workers: int, staging: str | Path, state_path: str | Path | None = None,
 ) -> list[dict[str, Any]]:  # fmt: skip
-    """Every trial by the policy and by the scripted expert, in parallel workers, kept in `staging` as it
-    finishes (salted with the code and the checkpoint). `ranges`: {"operator": ..., "controller": ...}."""
-    files = sorted(p for p in Path(policy_path).rglob("*") if p.is_file())
-    salt = code_digest(__name__, "pipeline.policies.lerobot_slot", "pipeline.rollout.pick_place") + file_digest(*files)
+    """Every trial by the policy, the scripted expert and (with `state_path`) the privileged-state policy,
+    in parallel workers, kept in `staging` as it finishes (salted with the code and the checkpoints).
+    `ranges`: {"operator": ..., "controller": ...}."""
+    models = [Path(policy_path), *([Path(state_path)] if state_path is not None else [])]
+    files = sorted(p for m in models for p in m.rglob("*") if p.is_file())
+    salt = code_digest(__name__, "pipeline.policies.lerobot_slot", "pipeline.policies.state_policy", "pipeline.rollout.pick_place") + file_digest(*files)
     jobs = [(POLICY, (sim, str(catalog_path), str(policy_path), cfg.max_time_s, t)) for t in trials]
     jobs += [(SCRIPTED, (sim, str(catalog_path), limits, cfg.max_time_s, ranges, t)) for t in trials]
+    if state_path is not None:
+        jobs += [(STATE, (sim, str(catalog_path), str(state_path), cfg.max_time_s, t, True)) for t in trials]
     rows = resumable_map(_job, jobs, workers, staging, "pi_uni probe", salt)
     return [r | {"policy": name, "failure_mode": failure_mode(r)} for (name, _), r in zip(jobs, rows, strict=True)]
 
 
 def _job(job: tuple[str, tuple]) -> dict[str, Any]:
     name, args = job
-    return run_trial(*args) if name == POLICY else run_scripted_trial(*args)
+    return run_scripted_trial(*args) if name == SCRIPTED else run_trial(*args)
+
+
+REFERENCES = {
+    SCRIPTED: "the simulated VR operator and force-adaptive copilot that made the demonstrations: privileged state",
+    STATE: ("an MLP behaviour-cloned from the same sessions (same held-out episodes) given the object's start pose and the "
+            "target region from the simulator instead of images (pipeline/policies/state_policy.py)"),
+}  # fmt: skip
 
 
 def summarise_probe(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """The policy's success (Wilson 95 %) and failure modes, the scripted expert's on the same trials, McNemar between them."""
-    ours, expert = ([r for r in rows if r["policy"] == name] for name in (POLICY, SCRIPTED))
+    """The policy's success (Wilson 95 %) and failure modes, each reference's on the same trials, McNemar against the policy."""
+    by = {name: [r for r in rows if r["policy"] == name] for name in (POLICY, *REFERENCES)}
     modes = lambda rs: dict(Counter(r["failure_mode"] for r in rs).most_common())  # noqa: E731
-    return {
-        "success": rate_summary(sum(r["success"] for r in ours), len(ours)), "failure_modes": modes(ours),
-        "sim_unstable": sum(r["sim_unstable"] for r in rows),
-        "scripted_expert": {
-            "success": rate_summary(sum(r["success"] for r in expert), len(expert)), "failure_modes": modes(expert),
-            "mcnemar_vs_policy": paired_comparison({r["index"]: r["success"] for r in ours}, {r["index"]: r["success"] for r in expert}),
-            "what": "the simulated VR operator and force-adaptive copilot that made the demonstrations: privileged state",
-        },
-    }  # fmt: skip
+    ours = by[POLICY]
+    report: dict[str, Any] = {"success": rate_summary(sum(r["success"] for r in ours), len(ours)), "failure_modes": modes(ours),
+                              "sim_unstable": sum(r["sim_unstable"] for r in rows)}  # fmt: skip
+    for name, what in REFERENCES.items():
+        if by[name]:
+            report[name] = {
+                "success": rate_summary(sum(r["success"] for r in by[name]), len(by[name])), "failure_modes": modes(by[name]),
+                "mcnemar_vs_policy": paired_comparison({r["index"]: r["success"] for r in ours}, {r["index"]: r["success"] for r in by[name]}),
+                "what": what,
+            }  # fmt: skip
+    return report
+
+
+def privileged_frames(sim: SimConfig, catalog_path: str | Path, data: DatasetPaths, episodes: list[int]) -> dict[str, np.ndarray]:
+    """The privileged-state policy's training frames of `episodes`: observation.state and action from the
+    dataset (no video decoded), and each episode's privileged inputs from the simulator: its scene reset
+    with the session's seed and object, as the session began (pipeline/rollout/pick_place.py)."""
+    rows = episode_rows(data.root)
+    table = open_dataset(data).hf_dataset.with_format("numpy", columns=["episode_index", "frame_index", OBS_STATE, ACTION])[:]
+    keep = np.isin(table["episode_index"], episodes)
+    order = np.flatnonzero(keep)[np.lexsort((table["frame_index"][keep], table["episode_index"][keep]))]
+    episode_index = table["episode_index"][order]
+    env = DexEnv(replace(sim, render=False, tactile=False), cached_catalog(catalog_path), EnvOptions(mode="arm", scene="pick_place"))
+    try:
+        start = {}
+        for e in episodes:
+            obs, _ = env.reset(seed=derive_seed(rows[e]["seed"], "scene"), options={"objects": [rows[e]["object_name"]]})
+            start[e] = privileged_inputs(obs["object_pose"], env.layout.target_region)
+    finally:
+        env.close()
+    return {"state": np.asarray(table[OBS_STATE][order], dtype=np.float32), "action": np.asarray(table[ACTION][order], dtype=np.float32),
+            "episode_index": episode_index, "privileged": np.stack([start[int(e)] for e in episode_index])}  # fmt: skip

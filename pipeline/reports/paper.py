@@ -125,6 +125,9 @@ def _pi_uni_probe(reports: Reports) -> Ours | None:
     if not r:
         return None
     note = f"arm-hand DexVLA (enhance) from the base on {r['training']['episodes']} shared-autonomy sessions, arm_train pick-and-place, {SIMULATED}"
+    refs = [f"{name.replace('_', ' ')} {100 * r[name]['success']['rate']:.1f} %" for name in ("privileged_state", "scripted_expert") if name in r]
+    if refs:
+        note += f"; same trials with privileged state: {', '.join(refs)}"
     return Ours.rate({t["index"]: bool(t["success"]) for t in r["trials"] if t["policy"] == "pi_uni_probe"}, note)
 
 
