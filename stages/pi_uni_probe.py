@@ -54,8 +54,9 @@ def main() -> None:
     train_s = time.perf_counter() - t0
     write_curve(paths.PI_UNI_PROBE_CURVE, read_curve(result.out_dir / CURVE_FILE, result.steps), CURVE_COLUMNS)
     frames = privileged_frames(params.sim, paths.CATALOG, data, successes)
+    state_cfg = StatePolicyConfig(steps=cfg.steps, eval_every=cfg.eval_every)  # the VLA's optimiser steps, its own batch
     state = train_state_policy(frames["state"], frames["privileged"], frames["action"], frames["episode_index"], result.val_episodes,
-                               StatePolicyConfig(), derive_seed(params.seed, "pi_uni_probe", "state"), STATE_MODEL)  # fmt: skip
+                               state_cfg, derive_seed(params.seed, "pi_uni_probe", "state"), STATE_MODEL)  # fmt: skip
     trials = plan_probe(cfg, load_catalog(paths.CATALOG), params.seed)
     ranges = {"operator": params.teleop_demo.operator_ranges(), "controller": params.hand_demos.ranges("controller")}
     rows = evaluate_probe(params.sim, paths.CATALOG, result.pretrained_dir, cfg, trials, MappingLimits.from_config(params.teleop), ranges,
@@ -66,7 +67,7 @@ def main() -> None:
                      "steps": result.steps, "wall_time_s": round(train_s, 1), "samples_per_s": round(result.samples_per_s, 1), "data_path": result.data_path,
                      "init_tensors": {"loaded": len(result.init.loaded), "new": len(result.init.new)} if result.init else None},
         "privileged_state_training": {"val_loss": state.val_loss, "steps": state.steps, "wall_time_s": round(state.train_seconds, 1),
-                                      "config": asdict(StatePolicyConfig())},
+                                      "config": asdict(state_cfg)},
         "config": asdict(cfg), "trials": rows, "wall_time_s": wall_time_s(),
         "note": ("trained on the simulated VR operator's shared-autonomy sessions (a model of a person); the references on the same "
                  "trials are that scripted expert and a policy learned from the same sessions given privileged state, not images"),

@@ -36,7 +36,7 @@ class StatePolicyConfig:
     layers: int = 3
     chunk: int = 16  # actions predicted per plan (DexVLA's chunk_size)
     n_action_steps: int = 8  # of them executed before planning again (DexVLA's)
-    steps: int = 4000
+    steps: int = 2000
     batch_size: int = 256
     lr: float = 1e-3
     weight_decay: float = 1e-4
