@@ -97,8 +97,9 @@ def evaluate_hand_policies(
     out_dir = Path(out)
     write_json(out_dir / "report.json", report)
     plot(report, out_dir / "success.png")
-    create_markdown_artifact(markdown(report), key="hand-policy-success", description="success with Wilson 95 % intervals")
-    print(markdown(report))
+    table = markdown(report)
+    create_markdown_artifact(table, key="hand-policy-success", description="success with Wilson 95 % intervals")
+    print(table)
     return report
 
 
