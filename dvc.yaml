@@ -526,7 +526,7 @@ stages:
         - pipeline/policies/pretrain.py
         - pipeline/sim/ur3e_constants.py
         - data/hand_vla_features
-        - models/base_model
+        - models/base_model/pretrained_model
         - models/tactile_ae/encoder.pt
         - pipeline/__init__.py
         - pipeline/artifacts.py
@@ -1006,7 +1006,7 @@ stages:
       - pipeline/teleop/messages.py
       - pipeline/teleop/session.py
       - data/teleop_demo/shared_autonomy
-      - models/base_model
+      - models/base_model/pretrained_model
       - data/objects/catalog.parquet
       - pipeline/__init__.py
       - stages/__init__.py

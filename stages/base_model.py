@@ -26,7 +26,7 @@ from pipeline.policies.train import CURVE_COLUMNS, CURVE_FILE
 from pipeline.seeding import derive_seed
 from stages._common import parse
 
-HEADLINE = ("val_loss",)  # throughput, per-embodiment counts: report.json
+HEADLINE = ("val_loss",)  # weighted by held-out frames; per embodiment, throughput, counts: report.json
 
 
 def main() -> None:
@@ -41,7 +41,7 @@ def main() -> None:
     )  # fmt: skip
     curve = read_curve(f"{paths.BASE_MODEL}/{CURVE_FILE}", summary["steps"])
     write_curve(paths.BASE_MODEL_CURVE, curve, CURVE_COLUMNS)
-    report = {k: summary[k] for k in ("steps", "batch_size", "layout_width", "train_loss", "val_loss", "n_parameters", "embodiments")}
+    report = {k: summary[k] for k in ("steps", "batch_size", "layout_width", "train_loss", "val_loss", "val_loss_by_embodiment", "n_parameters", "embodiments")}
     report |= {"samples_per_s": round(summary["samples_per_s"], 1), "compute_samples_per_s": round(summary["compute_samples_per_s"], 1),
                "config": asdict(cfg), "wall_time_s": wall_time_s()}  # fmt: skip
     write_report(report, paths.BASE_MODEL_REPORTS.report, paths.BASE_MODEL_REPORTS.metrics, HEADLINE)

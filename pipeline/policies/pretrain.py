@@ -89,6 +89,11 @@ class Embodiment:
     train_frames: int = 0
     batches: Iterator[dict[str, Any]] | None = None
     val_loader: Any = None
+    val_frames: int = 0
+
+    @property
+    def name(self) -> str:
+        return self.root.name
 
     def prepare(self, batch: dict[str, Any], width: int) -> dict[str, Any]:
         """Normalise with its own statistics, then pad state and action into the layout."""
@@ -117,7 +122,9 @@ def pretrain(
     val_max_batches: int | None = 4, progress: bool = True, frame_cache: bool | str | Path = True,
 ) -> dict[str, Any]:  # fmt: skip
     """Pretrain one DexVLA on `datasets` ((root, repo_id) pairs); write `out_dir/pretrained_model/`,
-    `train_curve.csv` (step, train_loss, val_loss: the mean over embodiments, lr) and `train_summary.json`.
+    `train_curve.csv` (step, train_loss, val_loss, lr) and `train_summary.json`. val_loss is the mean over
+    embodiments weighted by their held-out frames (an embodiment of two episodes does not weigh as much as one
+    of two hundred); the summary gives each embodiment's own (`val_loss_by_embodiment`).
 
     policy_config: the base's architecture; it must read no tactile (pi0 has none: a fine-tune's tactile
     encoders start fresh). `cameras`: None = every camera of any dataset. val_fraction: episodes held
@@ -173,7 +180,9 @@ def pretrain(
                                              generator=torch.Generator().manual_seed(seed + i))  # fmt: skip
         e.batches = _batches(loader)
         if e.val_episodes:
-            e.val_loader = torch.utils.data.DataLoader(chunks(e.val_episodes, False), batch_size=batch_size, collate_fn=collate)
+            val_ds = chunks(e.val_episodes, False)
+            e.val_frames = len(val_ds)
+            e.val_loader = torch.utils.data.DataLoader(val_ds, batch_size=batch_size, collate_fn=collate)
     cache_s = time.perf_counter() - t0
     weights = np.array([e.train_frames for e in embodiments], dtype=float)
     order = rng(seed, "pretrain", "embodiments").choice(len(embodiments), size=steps, p=weights / weights.sum())
@@ -184,11 +193,14 @@ def pretrain(
         drawn[int(order[step])] += 1
         return e.prepare(next(e.batches), width)
 
+    val_by_embodiment: dict[str, float] = {}  # the latest validation, per embodiment
+
     def record(at: int, train_loss: float) -> dict[str, Any]:
-        vals = [_validate(policy, lambda b, e=e: e.prepare(b, width), e.val_loader, seed, val_max_batches)
-                for e in embodiments if e.val_loader is not None]  # fmt: skip
-        return {"step": at, "train_loss": train_loss, "val_loss": float(np.mean(vals)) if vals else None,
-                "lr": optimizer.param_groups[0]["lr"]}  # fmt: skip
+        held_out = [e for e in embodiments if e.val_loader is not None]
+        val_by_embodiment.update({e.name: _validate(policy, lambda b, e=e: e.prepare(b, width), e.val_loader, seed, val_max_batches)
+                                  for e in held_out})  # fmt: skip
+        val = frame_weighted({e.name: (val_by_embodiment[e.name], e.val_frames) for e in held_out})
+        return {"step": at, "train_loss": train_loss, "val_loss": val, "lr": optimizer.param_groups[0]["lr"]}
 
     policy.train()
     loop = run_loop(
@@ -202,18 +214,27 @@ def pretrain(
     primary.post.save_pretrained(final)
     write_curve(out / CURVE_FILE, loop.curve, CURVE_COLUMNS)
     per = [{"root": str(e.root), "repo_id": e.repo_id, "offset": e.offset, "dims": e.dims, "cameras": e.cameras,
-            "episodes": e.meta.total_episodes, "train_frames": e.train_frames, "val_episodes": e.val_episodes,
+            "episodes": e.meta.total_episodes, "train_frames": e.train_frames, "val_episodes": e.val_episodes, "val_frames": e.val_frames,
             "batches_drawn": int(d), "processors_saved": e is primary} for e, d in zip(embodiments, drawn)]  # fmt: skip
     write_json(final / EMBODIMENTS_FILE, {"layout_width": width, "layout_names": cfg.action_feature_names, "embodiments": per})
     last = loop.curve[-1] if loop.curve else {}
     summary = {
         "policy_type": cfg.type, "steps": loop.steps, "batch_size": batch_size, "seed": seed, "layout_width": width,
-        "train_loss": last.get("train_loss", math.nan), "val_loss": last.get("val_loss"), "samples_per_s": loop.samples_per_s,
+        "train_loss": last.get("train_loss", math.nan), "val_loss": last.get("val_loss"),
+        "val_loss_by_embodiment": {k: round(v, 4) for k, v in val_by_embodiment.items()}, "samples_per_s": loop.samples_per_s,
         "compute_samples_per_s": loop.compute_samples_per_s, "cache_seconds": cache_s, "torch_threads": torch.get_num_threads(),
         "n_parameters": sum(p.numel() for p in policy.parameters()), "embodiments": per,
     }  # fmt: skip
     write_json(out / SUMMARY_FILE, summary)
     return summary
+
+
+def frame_weighted(losses: dict[str, tuple[float, int]]) -> float | None:
+    """The mean of {name: (loss, held-out frames)} weighted by frames; None when nothing is held out."""
+    frames = sum(n for _, n in losses.values())
+    if not losses or frames <= 0:
+        return None
+    return float(sum(loss * n for loss, n in losses.values()) / frames)
 
 
 def base_layout(base: str | Path, mode: str = "handheld") -> dict[str, int]:

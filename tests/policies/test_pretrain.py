@@ -10,7 +10,7 @@ from conftest import TINY  # the test-size DexVLA (a module-scoped fixture canno
 
 from pipeline.errors import ConfigError
 from pipeline.policies.dexvla import DexVLAConfig, DexVLAPolicy
-from pipeline.policies.pretrain import EMBODIMENTS_FILE, base_layout, layout_offset, pad, pretrain
+from pipeline.policies.pretrain import EMBODIMENTS_FILE, base_layout, frame_weighted, layout_offset, pad, pretrain
 from pipeline.policies.train import train
 
 
@@ -32,6 +32,12 @@ def test_layout_pads_hands_after_the_arm():
     assert pad(x, 6, 10).tolist() == [[0, 0, 0, 0, 0, 0, 1, 2, 3, 0]]
 
 
+def test_validation_weighs_embodiments_by_their_held_out_frames():
+    # 2 episodes of a hand the scripted expert rarely grasps with must not dominate 200 of another
+    assert frame_weighted({"handheld_xhand": (0.1, 900), "handheld_coupled6": (16.9, 100)}) == pytest.approx(1.78)
+    assert frame_weighted({}) is None and frame_weighted({"a": (1.0, 0)}) is None
+
+
 def test_pretraining_mixes_embodiments_and_saves_a_loadable_policy(base):
     out, summary = base
     assert summary["layout_width"] == 18 and summary["steps"] == 12
@@ -39,6 +45,11 @@ def test_pretraining_mixes_embodiments_and_saves_a_loadable_policy(base):
     assert per[6]["dims"] == 12 and per[0]["dims"] == 18 and per[0]["processors_saved"]
     assert per[6]["batches_drawn"] + per[0]["batches_drawn"] == 12 and min(per[6]["batches_drawn"], per[0]["batches_drawn"]) > 0
     assert per[6]["cameras"] == ["observation.images.wrist"] and len(per[0]["cameras"]) == 2
+    # the headline validation loss weighs each embodiment by its held-out frames
+    by = summary["val_loss_by_embodiment"]
+    frames = {e["root"].rsplit("/", 1)[-1]: e["val_frames"] for e in summary["embodiments"]}
+    assert set(by) == set(frames) and min(frames.values()) > 0
+    assert summary["val_loss"] == pytest.approx(frame_weighted({k: (by[k], frames[k]) for k in by}), abs=1e-3)
     policy = DexVLAPolicy.from_pretrained(out / "pretrained_model")
     assert policy.config.allow_missing_cameras and policy.config.output_features["action"].shape == (18,)
     assert json.loads((out / "pretrained_model" / EMBODIMENTS_FILE).read_text())["layout_width"] == 18
