@@ -21,7 +21,7 @@ LAYERS: dict[int, tuple[tuple[str, ...], str]] = {
         "the vocabulary everyone shares: errors, seeding, params, artifact paths, the dataset feature schema, "
         "the operator-input messages",
     ),  # fmt: skip
-    1: (("pipeline.sim",), "the MuJoCo world: arm, hands, tactile, cameras, objects, scenes, the env"),
+    1: (("pipeline.sim", "pipeline.crosssim"), "the MuJoCo world: arm, hands, tactile, cameras, objects, scenes, the env; its PyBullet twin"),
     2: (("pipeline.control",), "IK, force-adaptive controller, grasp planner, trajectories, the HandPolicy / ArmPolicy slots"),
     3: (
         ("pipeline.operators", "pipeline.teleop", "pipeline.sessionlog", "pipeline.data", "pipeline.policies"),

@@ -95,11 +95,7 @@ class TactileSensor:
         self._tip_of_geom_list = tip_of_geom
         self._tip_body_list = [int(b) for b in self.tip_bodies]
         self._geom_body_list = model.geom_bodyid.tolist()
-        self._length_list = [p.length for p in self.pads]
-        self._radius_list = [p.radius for p in self.pads]
-        self._s_lo_list = [p.s_bounds[0] for p in self.pads]
-        self._s_hi_list = [p.s_bounds[1] for p in self.pads]
-        self._phi_bound_list = [p.phi_bound for p in self.pads]
+        self._pad_bounds = [pad_bounds(p) for p in self.pads]
         self._f6 = np.zeros(6)
         self._v6 = np.zeros(6)
 
@@ -143,39 +139,18 @@ class TactileSensor:
 
     def _add_side(self, data, tip, sign, own, other, pos, fw, fr, force, slip_num, slip_den, patches, velocities) -> None:
         body = self._tip_body_list[tip]
-        R = data.xmat[body].tolist()
-        x = data.xpos[body].tolist()
-        d = (pos[0] - x[0], pos[1] - x[1], pos[2] - x[2])
-        # local = R^T v
-        p = (R[0] * d[0] + R[3] * d[1] + R[6] * d[2], R[1] * d[0] + R[4] * d[1] + R[7] * d[2], R[2] * d[0] + R[5] * d[1] + R[8] * d[2])
-        f = (sign * (R[0] * fw[0] + R[3] * fw[1] + R[6] * fw[2]),
-             sign * (R[1] * fw[0] + R[4] * fw[1] + R[7] * fw[2]),
-             sign * (R[2] * fw[0] + R[5] * fw[1] + R[8] * fw[2]))  # fmt: skip
-        length, radius = self._length_list[tip], self._radius_list[tip]
-        if p[2] > length:
-            vz = p[2] - length
-            s = length + radius * math.atan2(vz, math.hypot(p[0], p[1]))
-            c = (0.0, 0.0, length)
-        else:
-            s = p[2]
-            c = (0.0, 0.0, max(p[2], 0.0))
-        phi = math.atan2(p[0], p[1])
-        if not (self._s_lo_list[tip] <= s <= self._s_hi_list[tip]) or abs(phi) > self._phi_bound_list[tip]:
+        hit = pad_contact(self._pad_bounds[tip], data.xmat[body].tolist(), data.xpos[body].tolist(), pos, fw, sign)
+        if hit is None:
             return  # off the pad: the sensor does not feel it
-        nx, ny, nz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
-        norm = math.sqrt(nx * nx + ny * ny + nz * nz) + 1e-12
-        fn = max((f[0] * nx + f[1] * ny + f[2] * nz) / norm, 0.0)
+        s, phi, fn, f = hit
         acc = force[tip]
         acc[0] += f[0]
         acc[1] += f[1]
         acc[2] += f[2]
-        patches.append((s, phi, fn, f))
+        patches.append(hit)
         rel = self._point_velocity(data, own, pos, velocities)
         rel_o = self._point_velocity(data, other, pos, velocities)
-        rx, ry, rz = rel[0] - rel_o[0], rel[1] - rel_o[1], rel[2] - rel_o[2]
-        vn = rx * fr[0] + ry * fr[1] + rz * fr[2]
-        tx, ty, tz = rx - vn * fr[0], ry - vn * fr[1], rz - vn * fr[2]
-        slip_num[tip] += fn * math.sqrt(tx * tx + ty * ty + tz * tz)
+        slip_num[tip] += fn * tangential_speed(rel, rel_o, fr)
         slip_den[tip] += fn
 
     def _point_velocity(self, data, geom: int, pos, velocities: dict[int, list[float]]) -> tuple[float, float, float]:
@@ -189,12 +164,61 @@ class TactileSensor:
         return (v[3] + v[1] * r[2] - v[2] * r[1], v[4] + v[2] * r[0] - v[0] * r[2], v[5] + v[0] * r[1] - v[1] * r[0])
 
     def _taxel_map(self, tip: int, contacts: list) -> np.ndarray:
-        """(R, C, 3) [normal, shear_1, shear_2] per taxel from the contacts on one pad."""
-        pad = self.pads[tip]
-        vectors = np.zeros(pad.pos.shape)
-        for s, phi, fn, f in contacts:
-            vectors += _patch_weights(pad, s, phi, fn)[..., None] * np.asarray(f)
-        return np.einsum("rcij,rcj->rci", pad.frames, vectors)
+        return taxel_map(self.pads[tip], contacts)
+
+
+# ---------------------------------------------------------------- the patch model (simulator-free)
+# Contacts reach it as Python floats in the world frame, from MuJoCo (above) or PyBullet
+# (pipeline/crosssim/tactile.py): both simulators' fingertips feel through the same pad.
+
+PadBounds = tuple[float, float, float, float, float]  # length, radius, s_lo, s_hi, phi_bound
+
+
+def pad_bounds(pad: PadGeometry) -> PadBounds:
+    return (pad.length, pad.radius, pad.s_bounds[0], pad.s_bounds[1], pad.phi_bound)
+
+
+def pad_contact(bounds: PadBounds, R: list[float], x: list[float], pos: list[float], fw: list[float], sign: float) -> tuple[float, float, float, tuple[float, float, float]] | None:
+    """Where a contact lands on a fingertip pad: (s, phi, normal force, force in the tip frame), or None
+    off the pad. R (9,) row-major / x (3,): the tip body's world rotation and position; pos (3,) the
+    contact point, m; fw (3,) the world contact force, N, which `sign` turns into the force the tip applies."""
+    d = (pos[0] - x[0], pos[1] - x[1], pos[2] - x[2])
+    # local = R^T v
+    p = (R[0] * d[0] + R[3] * d[1] + R[6] * d[2], R[1] * d[0] + R[4] * d[1] + R[7] * d[2], R[2] * d[0] + R[5] * d[1] + R[8] * d[2])
+    f = (sign * (R[0] * fw[0] + R[3] * fw[1] + R[6] * fw[2]),
+         sign * (R[1] * fw[0] + R[4] * fw[1] + R[7] * fw[2]),
+         sign * (R[2] * fw[0] + R[5] * fw[1] + R[8] * fw[2]))  # fmt: skip
+    length, radius, s_lo, s_hi, phi_bound = bounds
+    if p[2] > length:
+        vz = p[2] - length
+        s = length + radius * math.atan2(vz, math.hypot(p[0], p[1]))
+        c = (0.0, 0.0, length)
+    else:
+        s = p[2]
+        c = (0.0, 0.0, max(p[2], 0.0))
+    phi = math.atan2(p[0], p[1])
+    if not (s_lo <= s <= s_hi) or abs(phi) > phi_bound:
+        return None
+    nx, ny, nz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+    norm = math.sqrt(nx * nx + ny * ny + nz * nz) + 1e-12
+    fn = max((f[0] * nx + f[1] * ny + f[2] * nz) / norm, 0.0)
+    return s, phi, fn, f
+
+
+def tangential_speed(v: tuple[float, float, float], v_other: tuple[float, float, float], normal: list[float]) -> float:
+    """|tangential part of v - v_other| against the contact `normal` (its first 3 entries, unit), m/s."""
+    rx, ry, rz = v[0] - v_other[0], v[1] - v_other[1], v[2] - v_other[2]
+    vn = rx * normal[0] + ry * normal[1] + rz * normal[2]
+    tx, ty, tz = rx - vn * normal[0], ry - vn * normal[1], rz - vn * normal[2]
+    return math.sqrt(tx * tx + ty * ty + tz * tz)
+
+
+def taxel_map(pad: PadGeometry, contacts: list) -> np.ndarray:
+    """(R, C, 3) [normal, shear_1, shear_2] per taxel from the contacts (s, phi, fn, f) on one pad."""
+    vectors = np.zeros(pad.pos.shape)
+    for s, phi, fn, f in contacts:
+        vectors += _patch_weights(pad, s, phi, fn)[..., None] * np.asarray(f)
+    return np.einsum("rcij,rcj->rci", pad.frames, vectors)
 
 
 def _patch_weights(pad: PadGeometry, s: float, phi: float, fn: float) -> np.ndarray:

@@ -1,0 +1,170 @@
+"""BulletDexEnv: DexEnv's world and contract in PyBullet, so any hand or arm policy runs in both.
+
+It is a DexEnv: the same constructor, action and observation spaces, `reset(seed=..., options=...)`
+(the same seeded object draw and scene layout, the same `objects` / `hand_pose` options), the same
+`step(action)` keys and semantics (held targets, NaN rejection, the (k, 6) arm stream and its rate
+limit, `object_load`, occlusion), the same observation keys, shapes, dtypes, units and frames, and
+the same `info` (success signals, physics health, rejected commands). Only the physics underneath
+is Bullet's: `model` and `data` stay None, `world` holds the PyBullet handles.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from pipeline.config import SimConfig
+from pipeline.crosssim.actuation import SoftWeld, add_couplings, apply_object_gravity, robot_servos
+from pipeline.crosssim.success import BulletHealth, BulletSuccessTracker
+from pipeline.crosssim.tactile import BulletTactileSensor
+from pipeline.crosssim.world import GRAVITY, BulletWorld, build_world
+from pipeline.guard import CommandGuard, finite
+from pipeline.sim import ur3e_constants as UR
+from pipeline.sim.env import SETTLE_S, DexEnv, EnvOptions
+from pipeline.sim.hand import BASE_BODY, PREFIX
+from pipeline.sim.objects import Catalog
+from pipeline.sim.world import WorldLayout
+
+SIMULATOR = "pybullet"
+
+
+class BulletDexEnv(DexEnv):
+    simulator = SIMULATOR
+
+    def __init__(self, sim: SimConfig, catalog: Catalog, options: EnvOptions = EnvOptions()) -> None:
+        super().__init__(sim, catalog, options)
+        self.world: BulletWorld | None = None
+
+    # ------------------------------------------------------------ episode
+
+    def step(self, action: dict[str, np.ndarray]) -> tuple[dict, float, bool, bool, dict]:
+        if self.world is None:
+            raise RuntimeError("call reset() before step()")
+        if "hand" in action:
+            hand = self.guard("hand", action["hand"], (self.hand.n_actuators,))
+            if hand is not None:
+                self._hand_target = np.clip(hand, self.action_space["hand"].low, self.action_space["hand"].high)
+        arm_stream = np.zeros((1, 0))
+        if "arm" in action:
+            if self.options.mode != "arm":
+                raise KeyError("action key 'arm' is for arm mode; in handheld mode send a 'base' pose target")
+            arm_stream = np.atleast_2d(np.asarray(action["arm"], dtype=float))
+            if arm_stream.ndim != 2 or arm_stream.shape[1] != 6:
+                raise ValueError(f"action 'arm' must be (6,) or (k, 6) joint targets, got shape {np.shape(action['arm'])}")
+        if "base" in action:
+            if self.options.mode != "handheld":
+                raise KeyError("action key 'base' is for handheld mode; in arm mode send 'arm' joint targets")
+            pose = self.guard("base", action["base"], (7,))
+            if pose is not None and np.linalg.norm(pose[3:]) > 1e-9:
+                self.weld.target = np.concatenate([pose[:3], pose[3:] / np.linalg.norm(pose[3:])])
+        loads = self._loads()
+        groups = np.array_split(np.arange(self.sim.substeps), len(arm_stream))
+        for want, group in zip(arm_stream, groups):
+            if want.size and not finite(want):
+                self.guard.rejected["arm"] += 1
+            elif want.size:
+                rate = self._arm_rate * len(group) / self.sim.substeps
+                self._arm_target = self._arm_target + np.clip(want - self._arm_target, -rate, rate)
+            for _ in group:
+                self._physics_step(loads)
+        self.time += self.dt
+        self.health.update(self.world, self.time)
+        obs = self._observe()
+        info = self._info()
+        truncated = self.time >= self.options.max_time_s - 1e-9
+        return obs, 0.0, False, truncated, info
+
+    def close(self) -> None:
+        super().close()
+        if getattr(self, "world", None) is not None:
+            self.world.close()
+            self.world = None
+
+    # ------------------------------------------------------------ internals
+
+    def _build(self, layout: WorldLayout) -> None:
+        self.close()
+        self.world = w = build_world(layout, self.sim.timestep)
+        c = w.client
+        self.servos = robot_servos(w, self.hand)
+        self.couplings = add_couplings(w, self.hand)
+        self._hand_target = self.hand.open_targets()
+        self._hand_joints = [w.joints[j] for j in self.hand_names.joints]
+        start = dict(zip((PREFIX + a.joint for a in self.hand.actuators), self._hand_target))
+        for cp in self.hand.couplings:
+            start[PREFIX + cp.follower] = cp.ratio * start.get(PREFIX + cp.leader, 0.0)
+        for name, q in start.items():
+            c.resetJointState(w.robot, w.joints[name], q)
+        self.weld = SoftWeld(w, self.sim.hand, np.asarray(layout.hand_pose, dtype=float)) if layout.mode == "handheld" else None
+        if layout.mode == "arm":
+            self._arm_joints = [w.joints[j] for j in UR.JOINT_NAMES]
+            self._arm_rate = np.array(UR.JOINT_SPEED_LIMIT) * self.dt
+            self._arm_target = np.array(layout.arm_q, dtype=float)
+        self._tactile = BulletTactileSensor(w, self.hand) if self.sim.tactile else None
+        self.guard, self.health = CommandGuard(), BulletHealth()
+        for _ in range(int(round(SETTLE_S / self.sim.timestep))):
+            self._physics_step(None)
+        self.health.update(w, 0.0)
+        hand_links = {i for name, i in w.links.items() if name.startswith(PREFIX)}
+        thumb = {i for name, i in w.links.items() if name.startswith(PREFIX) and "thumb" in name}
+        self.success = BulletSuccessTracker(w, hand_links, thumb, float(w.object_pose(0)[0][2]), self.dt, layout.target_region)
+        if self.sim.render:
+            from pipeline.crosssim.cameras import BulletCameraRig
+
+            self._cameras = BulletCameraRig(w, self.sim.hand, self.sim.cameras, self.sim.image_height, self.sim.image_width)
+
+    def _physics_step(self, loads: list[float] | None) -> None:
+        target = self._hand_target if self.options.mode != "arm" else np.concatenate([self._hand_target, self._arm_target])
+        self.servos.target = target
+        q, qd = self.servos.state()
+        self.servos.apply(q, qd)
+        if self.weld is not None:
+            self.weld.apply()
+        apply_object_gravity(self.world, loads)
+        self.world.client.stepSimulation()
+
+    def _loads(self) -> list[float] | None:
+        """The `object_load` option: the downward pull on the target for this tick (N), as DexEnv's."""
+        load = self.options.object_load
+        if load is None:
+            return None
+        start, end, fraction = load
+        loads = [0.0] * len(self.world.objects)
+        if start <= self.time < end:
+            loads[0] = fraction * self.world.object_mass[0] * GRAVITY
+        return loads
+
+    def _joint_positions(self, joints: list[int]) -> np.ndarray:
+        return np.array([s[0] for s in self.world.client.getJointStates(self.world.robot, joints)])
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        w = self.world
+        n = self.hand.n_actuators
+        obs: dict[str, np.ndarray] = {
+            "hand_qpos": self._joint_positions(self._hand_joints).astype(np.float32),
+            "hand_effort": self.servos.force[:n].astype(np.float32),
+            "hand_target": self._hand_target.astype(np.float32),
+            "ee_pose": np.concatenate(w.link_pose(BASE_BODY)).astype(np.float32),
+            "object_pose": np.concatenate(w.object_pose(0)).astype(np.float32),
+        }
+        if self.options.mode == "arm":
+            obs["arm_qpos"] = self._joint_positions(self._arm_joints).astype(np.float32)
+            obs["arm_target"] = self._arm_target.astype(np.float32)
+        if self._tactile is not None:
+            t = self._tactile.read()
+            obs["tactile_raw"], obs["tactile_force"], obs["tactile_slip"] = t.raw, t.force, t.slip
+        if self._cameras is not None:
+            occ = self.options.occlusion
+            occluded = occ is not None and occ[0] <= self.time < occ[1]
+            images = self._cameras.blank() if occluded or not self.render_images else self._cameras.render()
+            for cam, img in images.items():
+                obs[f"image_{cam}"] = img
+        return obs
+
+    def _info(self) -> dict[str, Any]:
+        s = self.success.update()
+        return {
+            "time_s": self.time, "success": s.as_dict(), "objects": [o.name for o in self.layout.objects],
+            "physics": self.health.as_dict(), "rejected_commands": self.guard.counts(),
+        }  # fmt: skip

@@ -1,0 +1,79 @@
+"""The handheld operator's weld: PyBullet's spring-damper gives way as MuJoCo's soft weld does."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pybullet as pb
+import pytest
+
+from pipeline.control.grasp_planner import closing_synergy
+from pipeline.crosssim.actuation import SoftWeld, add_couplings, robot_servos
+from pipeline.crosssim.weld import IDENTITY_POSE, PROBE_FORCE_N, weld_stiffness
+from pipeline.crosssim.world import build_world
+from pipeline.sim.hand import BASE_BODY, hand_spec
+from pipeline.sim.hand import names as hand_names
+from pipeline.sim.world import WorldLayout, build_spec
+
+
+def _bullet_offset(hand: str, axis: int) -> float:
+    w = build_world(WorldLayout(mode="handheld", hand=hand, hand_pose=IDENTITY_POSE), 1 / 480)
+    weld = SoftWeld(w, hand, np.array(IDENTITY_POSE))
+    force = [0.0, 0.0, 0.0]
+    force[axis] = PROBE_FORCE_N
+    for _ in range(960):
+        weld.apply()
+        w.client.applyExternalForce(w.robot, -1, force, w.base_frame(w.robot)[0].tolist(), pb.WORLD_FRAME)
+        w.client.stepSimulation()
+    offset = float(w.base_frame(w.robot)[0][axis] - IDENTITY_POSE[axis])
+    w.close()
+    return offset
+
+
+@pytest.mark.parametrize("hand", ["xhand", "coupled6"])
+def test_weld_gives_way_as_mujocos(hand: str) -> None:
+    lin, rot = weld_stiffness(hand)
+    assert (lin > 0).all() and (rot > 0).all()
+    assert lin[0] < 5e3 and lin[2] < 5e3 < lin[1]  # soft across the palm and along the fingers, stiff along its normal
+    for axis in (0, 2):
+        assert _bullet_offset(hand, axis) == pytest.approx(PROBE_FORCE_N / lin[axis], rel=0.1), axis
+    assert 0 < _bullet_offset(hand, 1) < 1e-3  # the stiff axis: held within a millimetre
+
+
+def _finger_waving(hand: str, steps: int = 960):
+    """Servo targets closing and opening the hand at 1 Hz, from a straight hand at rest."""
+    spec = hand_spec(hand)
+    return [closing_synergy(spec, 0.5 + 0.5 * np.sin(2 * np.pi * k / 480)) for k in range(steps)]
+
+
+def _mujoco_excursion(hand: str, pose: tuple) -> float:
+    m = build_spec(WorldLayout(mode="handheld", hand=hand, hand_pose=pose), 1 / 480).compile()
+    d = mujoco.MjData(m)
+    act, b, worst = [m.actuator(a).id for a in hand_names(hand_spec(hand)).actuators], m.body(BASE_BODY).id, 0.0
+    for target in _finger_waving(hand):
+        d.ctrl[act] = target
+        mujoco.mj_step(m, d)
+        worst = max(worst, float(np.linalg.norm(d.xpos[b] - pose[:3])))
+    return worst
+
+
+@pytest.mark.parametrize("hand", ["xhand", "coupled6"])
+def test_weld_holds_the_hand_while_the_fingers_move(hand: str) -> None:
+    """The fingers' reaction moves the held hand about as far as in MuJoCo (a few mm). An explicit
+    spring on the light palm went unstable here: the hand drifted centimetres and its joints ran away."""
+    pose = (0.05, 0.0, 0.3, 0.5, -0.5, 0.5, -0.5)  # DexEnv's palm-down start
+    w = build_world(WorldLayout(mode="handheld", hand=hand, hand_pose=pose), 1 / 480)
+    servos, weld = robot_servos(w, hand_spec(hand)), SoftWeld(w, hand, np.array(pose))
+    add_couplings(w, hand_spec(hand))
+    worst = 0.0
+    for target in _finger_waving(hand):
+        servos.target = target
+        servos.apply(*servos.state())
+        weld.apply()
+        w.client.stepSimulation()
+        worst = max(worst, float(np.linalg.norm(w.base_frame(w.robot)[0] - pose[:3])))
+    q = servos.state()[0]
+    w.close()
+    assert np.isfinite(q).all() and np.abs(q).max() < 4.0
+    mj = _mujoco_excursion(hand, pose)
+    assert 0.0 < worst < 2.0 * mj, f"hand base {worst * 1e3:.2f} mm off its target (MuJoCo: {mj * 1e3:.2f} mm)"
