@@ -10,6 +10,7 @@ pipeline/reports/hand_grasp.py turns the trial rows into the report.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from dataclasses import replace as dc_replace
 from pathlib import Path
@@ -21,6 +22,7 @@ from pipeline.control.slots import HAND_POLICIES, make_hand_policy, policy_modul
 from pipeline.rollout.collect import file_digest, resumable_map
 from pipeline.rollout.hand_demo import HandDemoSpec, plan_hand_demos, run_hand_demo
 from pipeline.seeding import derive_seed
+from pipeline.sim.env import DexEnv, EnvOptions
 from pipeline.sim.hand import hand_spec
 from pipeline.sim.objects import Catalog, cached_catalog, load_catalog
 
@@ -53,13 +55,20 @@ def plan_trials(cfg: HandDemosConfig, catalog: Catalog, seed: int, split: str, n
 
 
 def _trial(job: tuple[SimConfig, str, Contender, HandDemoSpec, str]) -> dict[str, Any]:
-    sim, catalog_path, contender, spec, split = job
+    return run_trial(*job)
+
+
+def run_trial(
+    sim: SimConfig, catalog_path: str, contender: Contender, spec: HandDemoSpec, split: str,
+    env_class: Callable[[SimConfig, Catalog, EnvOptions], DexEnv] = DexEnv,
+) -> dict[str, Any]:  # fmt: skip
+    """One trial's row: `contender` in the hand slot of `spec`'s episode, in `env_class`'s simulator (default MuJoCo)."""
     hand = hand_spec(sim.hand)
     options = dict(contender.options)
     if contender.params_from_trial is not None:
         options["params"] = spec.controller
     policy = make_hand_policy(contender.policy, hand=hand, dt=1.0 / sim.control_hz, seed=spec.seed, **options)
-    m = run_hand_demo(sim, cached_catalog(catalog_path), spec, policy=policy).meta
+    m = run_hand_demo(sim, cached_catalog(catalog_path), spec, policy=policy, env_class=env_class).meta
     return {"policy": contender.policy, "split": split, "object": spec.object, "trial": spec.index, "success": m["success"],
             "hold_force_n": m["hold_force_n"], "hold_slip_mm": m["hold_slip_mm"], "lift_m": m["lift_m"],
             "sim_unstable": bool(m["health"]["unstable"])}  # fmt: skip  (an unstable trial is a failed one)

@@ -10,7 +10,7 @@ is the episode itself, for any scene (one object, or a clutter around the target
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -129,11 +129,13 @@ def grasp_task(object_name: str) -> str:
 def run_handheld_grasp(
     sim: SimConfig, catalog: Catalog, objects: Sequence[str], seed: int, operator_params: HandheldOperatorParams,
     policy: HandPolicy, source: Source, recording: Recording = Recording(), closed_loop: ClosedLoop = ClosedLoop(),
+    env_class: Callable[[SimConfig, Catalog, EnvOptions], DexEnv] = DexEnv,
 ) -> GraspRun:  # fmt: skip
     """One grasp in handheld mode: the operator reaches the pre-grasp over `objects[0]` (the target;
     more objects make a clutter scene), `policy` drives the hand from there (frames labelled
     `source`), the operator lifts and holds. `seed` seeds the scene and the operator's tremor.
-    `closed_loop`: an untriggered policy, the cameras it reads, the occlusion protocol."""
+    `closed_loop`: an untriggered policy, the cameras it reads, the occlusion protocol. `env_class`:
+    the simulator (any DexEnv with its constructor, e.g. pipeline.crosssim's BulletDexEnv)."""
     cameras = tuple(dict.fromkeys((*recording.cameras, *closed_loop.cameras)))
     render = bool(cameras)
     env_sim = replace(sim, render=render, tactile=True, cameras=cameras if render else sim.cameras)
@@ -143,7 +145,7 @@ def run_handheld_grasp(
     if protocol is not None:
         occlusion, (start, end) = protocol_windows(operator_params, protocol)
         load = (start, end, protocol.load_fraction)
-    env = DexEnv(env_sim, catalog, EnvOptions(mode="handheld", scene=scene, max_time_s=120.0, occlusion=occlusion, object_load=load))
+    env = env_class(env_sim, catalog, EnvOptions(mode="handheld", scene=scene, max_time_s=120.0, occlusion=occlusion, object_load=load))
     on_demand = render and not recording.cameras  # render only for the policy, when it reads them
     try:
         row = catalog.row(objects[0])
@@ -199,16 +201,20 @@ def run_handheld_grasp(
         env.close()
 
 
-def run_hand_demo(sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, policy: HandPolicy | None = None) -> HandDemo:
+def run_hand_demo(
+    sim: SimConfig, catalog: Catalog, spec: HandDemoSpec, policy: HandPolicy | None = None,
+    env_class: Callable[[SimConfig, Catalog, EnvOptions], DexEnv] = DexEnv,
+) -> HandDemo:  # fmt: skip
     """Run and record one demonstration. Frames follow pipeline.data.schema's hand_demos features.
 
     `policy` (any HandPolicy) replaces the spec's source in the hand slot, for closed-loop evaluation
-    of policies on the same trials; its frames are labelled `Source.POLICY`.
+    of policies on the same trials; its frames are labelled `Source.POLICY`. `env_class`: the
+    simulator (default MuJoCo's DexEnv).
     """
     source = Source.POLICY if policy is not None else Source.parse(spec.source)
     if policy is None:
         policy = demo_policy(spec, hand_spec(sim.hand), 1.0 / sim.control_hz)
-    run = run_handheld_grasp(sim, catalog, (spec.object,), spec.seed, spec.operator, policy, source)
+    run = run_handheld_grasp(sim, catalog, (spec.object,), spec.seed, spec.operator, policy, source, env_class=env_class)
     meta = {
         "episode_index": spec.index, "source": spec.source, "object": spec.object, "seed": spec.seed,
         "task": grasp_task(spec.object), "success": run.held, "lift_m": run.lift_m, "hold_force_n": run.hold_force_n,
