@@ -24,7 +24,7 @@ def force_on_robot(point: tuple) -> np.ndarray:
     its manifold stores them: the force on the manifold's first body. The robot is that first body in
     every contact it makes here: against an object (it is created before the objects, and a pair is
     ordered by creation) and against the table (a plane is always a manifold's second body). So the
-    reported friction is the force on the robot (tests/crosssim/test_grasp.py checks that a held
+    reported friction is the force on the robot (tests/crosssim/test_crosssim_grasp.py checks that a held
     object's contact forces balance its weight)."""
     return point[9] * np.asarray(point[7]) + point[10] * np.asarray(point[11]) + point[12] * np.asarray(point[13])
 
