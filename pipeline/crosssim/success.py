@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.crosssim.world import BulletWorld
-from pipeline.sim.success import AT_REST_SPEED, HOLD_DURATION_S, LIFT_HEIGHT_M, MIN_HAND_CONTACTS, SuccessSignals
+from pipeline.sim.success import SuccessSignals, advance
 
 TOUCH_DISTANCE_M = 1e-4  # a Bullet contact point counts as touching at this separation or less
 MAX_SPEED_M_S = 20.0  # a body faster than this has blown up (nothing in a grasp moves at 2 m/s)
@@ -35,22 +35,12 @@ class BulletSuccessTracker:
     signals: SuccessSignals = field(default_factory=SuccessSignals)
 
     def update(self) -> SuccessSignals:
-        s, w = self.signals, self.world
+        w = self.world
         touching = touching_links(w, w.objects[0])
-        hand = touching & self.hand_links
-        s.grasped = bool(touching & self.thumb_links) and len(hand) >= MIN_HAND_CONTACTS
-        pos = w.object_pose(0)[0]
-        s.lift_m = float(pos[2]) - self.start_z
-        s.lifted = s.lift_m >= LIFT_HEIGHT_M
-        s.ever_lifted |= s.lifted
-        s.held_time_s = s.held_time_s + self.dt if (s.grasped and s.lifted) else 0.0
-        s.held |= s.held_time_s >= HOLD_DURATION_S
-        if self.target_region is not None:
-            x, y, h = self.target_region
-            inside = abs(pos[0] - x) <= h and abs(pos[1] - y) <= h
-            speed = float(np.linalg.norm(w.client.getBaseVelocity(w.objects[0])[0]))
-            s.placed = bool(inside and not hand and speed < AT_REST_SPEED and s.ever_lifted and s.lift_m < 0.02)
-        return s
+        return advance(
+            self.signals, bool(touching & self.thumb_links), len(touching & self.hand_links), w.object_pose(0)[0],
+            lambda: float(np.linalg.norm(w.client.getBaseVelocity(w.objects[0])[0])), self.start_z, self.dt, self.target_region,
+        )  # fmt: skip
 
 
 @dataclass

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -46,20 +48,28 @@ class SuccessTracker:
     signals: SuccessSignals = field(default_factory=SuccessSignals)
 
     def update(self, data: mujoco.MjData) -> SuccessSignals:
-        s = self.signals
         touching = touching_bodies(self.model, data, self.object_body)
-        hand = touching & self.hand_bodies
-        s.grasped = bool(touching & self.thumb_bodies) and len(hand) >= MIN_HAND_CONTACTS
-        z = float(data.xpos[self.object_body][2])
-        s.lift_m = z - self.start_z
-        s.lifted = s.lift_m >= LIFT_HEIGHT_M
-        s.ever_lifted |= s.lifted
-        s.held_time_s = s.held_time_s + self.dt if (s.grasped and s.lifted) else 0.0
-        s.held |= s.held_time_s >= HOLD_DURATION_S
-        if self.target_region is not None:
-            x, y, h = self.target_region
-            pos = data.xpos[self.object_body]
-            inside = abs(pos[0] - x) <= h and abs(pos[1] - y) <= h
-            speed = float(np.linalg.norm(data.cvel[self.object_body][3:]))
-            s.placed = bool(inside and not hand and speed < AT_REST_SPEED and s.ever_lifted and s.lift_m < 0.02)
-        return s
+        return advance(
+            self.signals, bool(touching & self.thumb_bodies), len(touching & self.hand_bodies), data.xpos[self.object_body],
+            lambda: float(np.linalg.norm(data.cvel[self.object_body][3:])), self.start_z, self.dt, self.target_region,
+        )  # fmt: skip
+
+
+def advance(
+    s: SuccessSignals, thumb_touches: bool, hand_contacts: int, pos: Any, speed: Callable[[], float], start_z: float,
+    dt: float, target_region: tuple[float, float, float] | None,
+) -> SuccessSignals:  # fmt: skip
+    """One tick of the success signals from what the simulator says (any simulator): whether the thumb
+    touches the target, how many hand bodies do, the target's position and (read only when a target
+    region is set) its speed."""
+    s.grasped = thumb_touches and hand_contacts >= MIN_HAND_CONTACTS
+    s.lift_m = float(pos[2]) - start_z
+    s.lifted = s.lift_m >= LIFT_HEIGHT_M
+    s.ever_lifted |= s.lifted
+    s.held_time_s = s.held_time_s + dt if (s.grasped and s.lifted) else 0.0
+    s.held |= s.held_time_s >= HOLD_DURATION_S
+    if target_region is not None:
+        x, y, h = target_region
+        inside = abs(pos[0] - x) <= h and abs(pos[1] - y) <= h
+        s.placed = bool(inside and not hand_contacts and speed() < AT_REST_SPEED and s.ever_lifted and s.lift_m < 0.02)
+    return s
