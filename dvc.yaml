@@ -633,6 +633,73 @@ stages:
       - reports/hand_vla/metrics.json:
           cache: false
 
+  crosssim_eval:
+    cmd: python -m stages.crosssim_eval
+    deps:
+      - data/objects/catalog.parquet
+      - models/hand_vla
+      - models/lstm_hand/policy.pt
+      - reports/hand_vla/report.json
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/publish.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/eval/__init__.py
+      - pipeline/eval/hand_vla.py
+      - pipeline/eval/hand_vla_plan.py
+      - pipeline/eval/stats.py
+      - pipeline/guard.py
+      - pipeline/operators
+      - pipeline/parallel
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
+      - pipeline/reports/__init__.py
+      - pipeline/reports/success.py
+      - pipeline/rollout/__init__.py
+      - pipeline/rollout/collect.py
+      - pipeline/rollout/hand_demo.py
+      - pipeline/seeding.py
+      - pipeline/sim
+      - pipeline/teleop/__init__.py
+      - pipeline/teleop/messages.py
+      - stages/__init__.py
+      - stages/_common.py
+      - pipeline/crosssim
+      - pipeline/eval/crosssim.py
+      - pipeline/reports/crosssim.py
+      - stages/crosssim_eval.py
+    params:
+      - seed
+      - sim
+      - hand_demos
+      - hand_vla.variants
+      - hand_vla_eval
+      - crosssim_eval
+    outs:
+      - reports/crosssim_eval/report.json:
+          cache: false
+      - reports/crosssim_eval/transfer.png:
+          cache: false
+    metrics:
+      - reports/crosssim_eval/metrics.json:
+          cache: false
+
   bench_sim:
     cmd: python -m benchmarks.sim
     deps:
@@ -1041,6 +1108,7 @@ stages:
     cmd: python -m benchmarks.dag
     deps:
       - reports/hand_vla/report.json
+      - reports/crosssim_eval/report.json
       - reports/hand_vla/train/force/report.json
       - reports/hand_vla/train/force_spatial/report.json
       - reports/hand_vla/train/force_spatial_full/report.json

@@ -163,6 +163,12 @@ hand_vla_eval:            # the evaluation plan of DexGrasp-VLA (docs/hand_vla_e
   load_start_s: 9.5        # from 9.5 s to the end (13 s)
   workers: 0
 
+crosssim_eval:            # hand policies in MuJoCo and its PyBullet twin on hand_vla_eval's first clutter trials (docs/crosssim.md)
+  clutter_trials: [[hand_train, 60], [unseen, 30]]   # one per object: the plan's targets cycle over each split
+  policies: [force_adaptive, lstm, vla_none, vla_force, vla_force_spatial]  # VLAs also run on Bullet physics + MuJoCo images
+  bootstrap: 2000          # resamples of the objects for the transfer ratio's interval
+  workers: 0
+
 pi_uni_probe:             # early check: the arm-hand policy (enhance on, no tactile) from the base on teleop_demo's successes
   steps: 2000
   batch_size: 32

@@ -254,15 +254,7 @@ def sft_study(steps: int, batch_size: int, workdir: Path) -> dict[str, Any]:
     return out
 
 
-HEADLINE = tuple(
-    f"policies.{name}.{key}"
-    for name in POLICIES
-    for key in (
-        "chunk_inference_ms.optimised.median",
-        "train_end_to_end.rows.frame_cache.samples_per_s",
-        "train_end_to_end.rows.sft_frozen_vision.compute_samples_per_s",
-    )
-)
+HEADLINE = tuple(f"policies.{name}.chunk_inference_ms.optimised.median" for name in POLICIES)  # training rates: in the report
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:

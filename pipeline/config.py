@@ -524,6 +524,27 @@ class HandVLAEvalConfig:
 
 
 @dataclass(frozen=True)
+class CrosssimEvalConfig:
+    """The `crosssim_eval` stage (docs/crosssim.md): hand policies in MuJoCo and in its PyBullet twin on
+    the first `clutter_trials` trials per split of hand_vla_eval's clutter plan (the same seeded scenes,
+    operators and seeds). `policies`: names of hand_vla_eval's contenders (vla_<variant>, lstm,
+    force_adaptive); one that reads the wrist camera also runs on Bullet's physics with MuJoCo's renderer.
+    `bootstrap`: resamples of the objects for the transfer ratio's interval."""
+
+    clutter_trials: tuple[tuple[str, int], ...] = (("hand_train", 60), ("unseen", 30))
+    policies: tuple[str, ...] = ("force_adaptive", "lstm", "vla_none", "vla_force", "vla_force_spatial")
+    bootstrap: int = 2000
+    workers: int = 0
+
+    def __post_init__(self) -> None:
+        for split, n in self.clutter_trials:
+            _check(n >= 1, f"crosssim_eval.clutter_trials.{split}", "must be >= 1", n)
+        _check(len(self.policies) >= 1 and len(set(self.policies)) == len(self.policies), "crosssim_eval.policies",
+               "must name at least one policy, each once", self.policies)  # fmt: skip
+        _check(self.bootstrap >= 1, "crosssim_eval.bootstrap", "must be >= 1", self.bootstrap)
+
+
+@dataclass(frozen=True)
 class TeleopConfig:
     """The teleop stack (pipeline/teleop): mapping limits and the live pose endpoint. The input rate
     is the paper's 90 Hz (`pipeline.teleop.messages.VR_RATE_HZ`), recording the sim's 30 Hz."""
@@ -666,6 +687,7 @@ class Params:
     base_model: BaseModelConfig = field(default_factory=BaseModelConfig)
     hand_vla: HandVLAConfig = field(default_factory=HandVLAConfig)
     hand_vla_eval: HandVLAEvalConfig = field(default_factory=HandVLAEvalConfig)
+    crosssim_eval: CrosssimEvalConfig = field(default_factory=CrosssimEvalConfig)
     pi_uni_probe: PiUniProbeConfig = field(default_factory=PiUniProbeConfig)
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     teleop_demo: TeleopDemoConfig = field(default_factory=TeleopDemoConfig)

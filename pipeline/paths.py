@@ -110,6 +110,11 @@ HAND_VLA_EVAL = stage_reports("hand_vla")
 HAND_VLA_EVAL_PLOT = "reports/hand_vla/success.png"
 HAND_VLA_EVAL_STAGING = "data/staging/hand_vla_eval"
 
+# crosssim_eval: hand policies in MuJoCo and its PyBullet twin on hand_vla_eval's clutter trials
+CROSSSIM_EVAL = stage_reports("crosssim_eval")
+CROSSSIM_EVAL_PLOT = "reports/crosssim_eval/transfer.png"
+CROSSSIM_EVAL_STAGING = "data/staging/crosssim_eval"
+
 
 def hand_vla_model(variant: str) -> str:
     """A DexGrasp-VLA variant's training folder (checkpoints, curve); its policy is `pretrained_model/` in it."""

@@ -37,6 +37,10 @@ hand_vla:
 hand_vla_eval:
   clutter_trials: [[hand_train, 2], [unseen, 1]]
   occlusion_trials: 1
+crosssim_eval:
+  clutter_trials: [[hand_train, 1], [unseen, 1]]
+  policies: [force_adaptive, lstm, vla_force_spatial]
+  bootstrap: 200
 pi_uni_probe:
   steps: 4
   eval_every: 2

@@ -18,24 +18,12 @@ from pathlib import Path
 from pipeline import paths
 from pipeline.artifacts import wall_time_s, write_report
 from pipeline.errors import exit_on_error
-from pipeline.eval.hand_vla import HandContender, evaluate
+from pipeline.eval.hand_vla import contenders, evaluate
 from pipeline.eval.hand_vla_plan import plan_trials
 from pipeline.parallel import worker_count
 from pipeline.reports.hand_vla import headline, plot, summarise
-from pipeline.sim.hand import WRIST_CAMERA
 from pipeline.sim.objects import load_catalog
 from stages._common import parse
-
-
-def contenders(variants: tuple[str, ...]) -> list[HandContender]:
-    """The VLAs (untriggered, wrist camera, the trial's instruction) and the two triggered baselines."""
-    vlas = [
-        HandContender("lerobot", label=f"vla_{v}", cameras=(WRIST_CAMERA,), language=True,
-                      options={"path": paths.hand_vla_pretrained(v)})  # fmt: skip
-        for v in variants
-    ]
-    return [*vlas, HandContender("lstm", options={"checkpoint": paths.LSTM_HAND_MODEL}, trigger=True),
-            HandContender("force_adaptive", trigger=True, sampled_controller=True)]  # fmt: skip
 
 
 def main() -> None:

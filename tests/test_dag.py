@@ -64,6 +64,13 @@ def test_dvc_repro_smoke_profile(tmp_path):
     assert read("reports/hand_vla/train/force_spatial_scratch/report.json")["kept_step"] in (2, 4)
     sft, full = (read(f"reports/hand_vla/train/{v}/report.json") for v in ("force_spatial", "force_spatial_full"))
     assert sft["sft_path"] and sft["data_path"] == "image_tokens" and not full["sft_path"] and sft["init_tensors"]["loaded"] > 50
+    cross = read("reports/crosssim_eval/report.json")
+    assert set(cross["summary"]) == {"force_adaptive", "lstm", "vla_force_spatial"}
+    assert set(cross["summary"]["vla_force_spatial"]["success"]) == {"mujoco", "pybullet", "pybullet_mujoco_images"}
+    assert set(cross["summary"]["lstm"]["success"]) == {"mujoco", "pybullet"} and cross["summary"]["lstm"]["success"]["pybullet"]["trials"] == 2
+    same = cross["mujoco_reproduces_hand_vla_eval"]
+    assert same["compared"] == 6 and same["same_outcome"] == 6, same  # the MuJoCo runs are hand_vla_eval's trials, reproduced
+    assert (tmp_path / "reports/crosssim_eval/transfer.png").stat().st_size > 1000
     base = read("reports/base_data/report.json")
     assert set(base["embodiments"]) == {"handheld_xhand", "arm_xhand", "handheld_coupled6"} and base["attempts"] == 4
     assert read("reports/base_model/report.json")["layout_width"] == 18

@@ -31,6 +31,14 @@ SIMULATOR = "pybullet"
 
 class BulletDexEnv(DexEnv):
     simulator = SIMULATOR
+    renderer = "pybullet"  # who draws the cameras: Bullet's TinyRenderer, or "mujoco" (pipeline/crosssim/mirror.py)
+    # PyBullet physics steps per MuJoCo physics step (sim.timestep). At MuJoCo's 1/480 s the
+    # operator's weld holds the hand's rotation at only 60-125 N m/rad (SoftWeld's stability cap grows
+    # as 1/dt^2) against MuJoCo's 414: a thumb pressed on the table tilts the hand 11 degrees where
+    # MuJoCo's tilts 1.5. At 3 (1/1440 s) the weld has MuJoCo's stiffness about every axis, but the
+    # scripted-grasp agreement fell from 79 % to 42 %: something else in the twin depends on the step
+    # (not traced, docs/crosssim.md), so the twin steps at MuJoCo's rate.
+    PHYSICS_REFINEMENT = 1
 
     def __init__(self, sim: SimConfig, catalog: Catalog, options: EnvOptions = EnvOptions()) -> None:
         super().__init__(sim, catalog, options)
@@ -66,7 +74,7 @@ class BulletDexEnv(DexEnv):
             elif want.size:
                 rate = self._arm_rate * len(group) / self.sim.substeps
                 self._arm_target = self._arm_target + np.clip(want - self._arm_target, -rate, rate)
-            for _ in group:
+            for _ in range(len(group) * self.PHYSICS_REFINEMENT):
                 self._physics_step(loads)
         self.time += self.dt
         self.health.update(self.world, self.time)
@@ -85,7 +93,7 @@ class BulletDexEnv(DexEnv):
 
     def _build(self, layout: WorldLayout) -> None:
         self.close()
-        self.world = w = build_world(layout, self.sim.timestep)
+        self.world = w = build_world(layout, self.sim.timestep / self.PHYSICS_REFINEMENT)
         c = w.client
         self.servos = robot_servos(w, self.hand)
         self.couplings = add_couplings(w, self.hand)
@@ -103,13 +111,17 @@ class BulletDexEnv(DexEnv):
             self._arm_target = np.array(layout.arm_q, dtype=float)
         self._tactile = BulletTactileSensor(w, self.hand) if self.sim.tactile else None
         self.guard, self.health = CommandGuard(), BulletHealth()
-        for _ in range(int(round(SETTLE_S / self.sim.timestep))):
+        for _ in range(int(round(SETTLE_S * self.PHYSICS_REFINEMENT / self.sim.timestep))):
             self._physics_step(None)
         self.health.update(w, 0.0)
         hand_links = {i for name, i in w.links.items() if name.startswith(PREFIX)}
         thumb = {i for name, i in w.links.items() if name.startswith(PREFIX) and "thumb" in name}
         self.success = BulletSuccessTracker(w, hand_links, thumb, float(w.object_pose(0)[0][2]), self.dt, layout.target_region)
-        if self.sim.render:
+        if self.sim.render and self.renderer == "mujoco":
+            from pipeline.crosssim.mirror import MuJoCoMirrorRig
+
+            self._cameras = MuJoCoMirrorRig(w, layout, self.sim)
+        elif self.sim.render:
             from pipeline.crosssim.cameras import BulletCameraRig
 
             self._cameras = BulletCameraRig(w, self.sim.hand, self.sim.cameras, self.sim.image_height, self.sim.image_width)
@@ -168,3 +180,10 @@ class BulletDexEnv(DexEnv):
             "time_s": self.time, "success": s.as_dict(), "objects": [o.name for o in self.layout.objects],
             "physics": self.health.as_dict(), "rejected_commands": self.guard.counts(),
         }  # fmt: skip
+
+
+class BulletDexEnvMuJoCoImages(BulletDexEnv):
+    """PyBullet's physics, MuJoCo's renderer: a vision policy's cross-simulator run with the contact
+    model changed and the images drawn as in MuJoCo (pipeline/crosssim/mirror.py)."""
+
+    renderer = "mujoco"

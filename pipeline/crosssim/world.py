@@ -16,8 +16,12 @@ objects roll on the table with 0.002 f / f_target; the hand on the table with 0.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import sys
 import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -116,7 +120,8 @@ def build_world(layout: WorldLayout, timestep: float) -> BulletWorld:
     """The PyBullet world of `layout`, in a new DIRECT client, stepped at `timestep` s."""
     if layout.mode not in MODES:
         raise UnknownNameError("mode", layout.mode, MODES)
-    c = BulletClient(connection_mode=pb.DIRECT)
+    with _quiet_stdout():  # Bullet's C code prints "argv[0]=" on every connect
+        c = BulletClient(connection_mode=pb.DIRECT)
     c.setPhysicsEngineParameter(fixedTimeStep=timestep, numSubSteps=0, numSolverIterations=SOLVER_ITERATIONS, deterministicOverlappingPairs=1)
     c.setGravity(0.0, 0.0, 0.0)
     tmp = tempfile.TemporaryDirectory(prefix="dexcopilot_bullet_")
@@ -153,6 +158,20 @@ def build_world(layout: WorldLayout, timestep: float) -> BulletWorld:
         world.objects.append(body)
         world.object_mass.append(float(obj.row["mass_kg"]))
     return world
+
+
+@contextlib.contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """File descriptor 1 to /dev/null for the block (C-level prints bypass sys.stdout)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def _write(tmp: tempfile.TemporaryDirectory, name: str, text: str) -> str:

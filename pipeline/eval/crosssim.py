@@ -1,78 +1,79 @@
-"""Cross-simulator evaluation of hand policies: the same seeded handheld trials in two simulators.
+"""Cross-simulator evaluation of hand policies: the same seeded trials in MuJoCo and in its PyBullet twin.
 
-A trial is one of the closed-loop handheld grasp trials of `lstm_hand_eval` (pipeline/eval/hand_grasp.py:
-object, simulated operator, scene seed, the force-adaptive controller's sampled parameters), run
-through the same rollout code (pipeline/rollout/hand_demo.py) in each simulator given, any DexEnv
-class (MuJoCo's DexEnv, pipeline/crosssim's BulletDexEnv). Per policy: success in each simulator with
-Wilson 95 % intervals, McNemar's exact test on the paired trials, and the transfer ratio (other
-simulator's success / reference's) with a percentile bootstrap over objects (objects resampled with
-replacement, all trials of an object kept together). Every number depends on the simulated operator
-model; for a vision-free policy only the physics (the contact model) differs between the two runs.
+A trial is one of hand_vla_eval's clutter trials (pipeline/eval/hand_vla_plan.py: the committed plan,
+its seeded scenes, simulated operators and seeds), run through the same trial code
+(pipeline/eval/hand_vla.run_trial) in each simulator: MuJoCo's DexEnv, the PyBullet twin's
+BulletDexEnv and, for a policy that reads cameras, BulletDexEnvMuJoCoImages (Bullet's physics,
+MuJoCo's renderer), so a vision policy's transfer can be split into contact and rendering. Per
+policy: success in each simulator with Wilson 95 % intervals, McNemar's exact test on the paired
+trials, and the transfer ratio (other simulator's success / MuJoCo's) with a percentile bootstrap
+over objects (objects resampled with replacement, all trials of an object kept together). Every
+number depends on the simulated operator model.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from pipeline.config import HandDemosConfig, SimConfig
-from pipeline.eval.hand_grasp import Contender, plan_trials, run_trial
+from pipeline.codegraph import code_digest
+from pipeline.config import HandDemosConfig, HandVLAEvalConfig, SimConfig
+from pipeline.control.slots import HAND_POLICIES, policy_module
+from pipeline.crosssim.env import BulletDexEnv, BulletDexEnvMuJoCoImages
+from pipeline.eval.hand_vla import HandContender, checkpoint_files, run_trial
+from pipeline.eval.hand_vla_plan import GraspTrial
 from pipeline.eval.stats import paired_comparison, rate_summary
-from pipeline.parallel import map_ordered
-from pipeline.rollout.hand_demo import HandDemoSpec
+from pipeline.rollout.collect import file_digest, resumable_map
 from pipeline.seeding import rng
-from pipeline.sim.objects import Catalog
+from pipeline.sim.env import DexEnv
 
 EnvClass = Callable[..., Any]  # a DexEnv class: (SimConfig, Catalog, EnvOptions) -> DexEnv
 BOOTSTRAP_SAMPLES = 2000
+REFERENCE = "mujoco"
+SIMULATORS: dict[str, EnvClass] = {"mujoco": DexEnv, "pybullet": BulletDexEnv, "pybullet_mujoco_images": BulletDexEnvMuJoCoImages}
+VISION_ONLY = ("pybullet_mujoco_images",)  # for a policy that reads no camera this run is the "pybullet" one
 
 
-def select_trials(
-    cfg: HandDemosConfig, catalog: Catalog, seed: int, split: str, n_objects: int, trials_per_object: int, plan_size: int,
-) -> list[HandDemoSpec]:  # fmt: skip
-    """The first `n_objects` objects of `split`'s seeded trial plan (`plan_trials` with `plan_size` trials:
-    lstm_hand_eval's own plan when `plan_size` is its trials_per_split), `trials_per_object` trials each, in
-    plan order. The plan grows past `plan_size` only when it holds too few trials of those objects."""
-    names = catalog.names(split)
-    if not names:
-        raise ValueError(f"split {split!r} has no objects in the catalog")
-    if not 1 <= n_objects <= len(names):
-        raise ValueError(f"n_objects must be in 1..{len(names)} (the objects of split {split!r}), got {n_objects}")
-    if trials_per_object < 1:
-        raise ValueError(f"trials_per_object must be >= 1, got {trials_per_object}")
-    size = max(plan_size, (trials_per_object - 1) * len(names) + n_objects)
-    chosen: dict[str, list[HandDemoSpec]] = {}
-    for spec, _ in plan_trials(cfg, catalog, seed, split, size):
-        if spec.object in chosen or len(chosen) < n_objects:
-            kept = chosen.setdefault(spec.object, [])
-            if len(kept) < trials_per_object:
-                kept.append(spec)
-    short = {o: len(v) for o, v in chosen.items() if len(v) < trials_per_object}
-    if len(chosen) < n_objects or short:
-        raise ValueError(f"the {size}-trial plan of {split!r} has {len(chosen)} objects (wanted {n_objects}), trials short: {short}")
-    return sorted((s for v in chosen.values() for s in v), key=lambda s: s.index)
+def simulators_for(contender: HandContender) -> tuple[str, ...]:
+    """The simulators a contender runs in: every one if it reads cameras, else those whose physics differ."""
+    return tuple(s for s in SIMULATORS if contender.cameras or s not in VISION_ONLY)
 
 
-def _job(job: tuple[str, EnvClass, SimConfig, str, Contender, HandDemoSpec, str]) -> dict[str, Any]:
-    simulator, env_class, sim, catalog_path, contender, spec, split = job
-    return {"simulator": simulator} | run_trial(sim, catalog_path, contender, spec, split, env_class=env_class)
+def select_trials(clutter: Sequence[GraspTrial], per_split: Mapping[str, int]) -> list[GraspTrial]:
+    """The first `per_split[split]` clutter trials of each split, in plan order (hand_vla_eval's targets
+    cycle over a split's objects in a seeded order, so the first n cover n different targets)."""
+    out = []
+    for split, n in per_split.items():
+        have = [t for t in clutter if t.split == split]
+        if not 1 <= n <= len(have):
+            raise ValueError(f"crosssim_eval.clutter_trials: {split!r} wants {n} trials; hand_vla_eval's plan has {len(have)}")
+        out += have[:n]
+    return out
+
+
+def _job(job: tuple[str, SimConfig, str, HandDemosConfig, HandVLAEvalConfig, HandContender, GraspTrial]) -> dict[str, Any]:
+    simulator, sim, catalog_path, demos, cfg, contender, trial = job
+    return {"simulator": simulator} | run_trial(sim, catalog_path, demos, cfg, contender, trial, env_class=SIMULATORS[simulator])
 
 
 def run_crosssim(
-    sim: SimConfig, catalog_path: str, trials: Sequence[HandDemoSpec], split: str, contenders: Sequence[Contender],
-    simulators: Mapping[str, EnvClass], workers: int,
+    sim: SimConfig, catalog_path: str | Path, demos: HandDemosConfig, cfg: HandVLAEvalConfig, trials: Sequence[GraspTrial],
+    contenders: Sequence[HandContender], workers: int, staging: str | Path,
 ) -> list[dict[str, Any]]:  # fmt: skip
-    """Every (contender, trial, simulator), in `workers` processes: one row per run (`simulator`, `policy`,
-    `object`, `trial`, `success`, ...). `simulators`: name -> DexEnv class."""
-    if len(simulators) < 2:
-        raise ValueError(f"cross-simulator evaluation needs two simulators, got {list(simulators)}")
-    for c in contenders:
-        if c.params_from_trial not in (None, "controller"):
-            raise ValueError(f"contender {c.policy!r}: only the controller's trial parameters are planned here, not {c.params_from_trial!r}")
-    jobs = [(name, cls, sim, catalog_path, c, spec, split) for c in contenders for spec in trials for name, cls in simulators.items()]
-    return map_ordered(_job, jobs, workers, desc="crosssim eval", unit="trial")
+    """Every (trial, contender, simulator of the contender), in `workers` processes: one row per run
+    (`simulator` and hand_vla_eval's row). Finished runs are kept in `staging`, salted with the code and
+    the checkpoints: an interrupted evaluation resumes."""
+    names = [c.name for c in contenders]
+    if len(set(names)) != len(names):
+        raise ValueError(f"contender names must be unique, got {names}")
+    jobs = [(s, sim, str(catalog_path), demos, cfg, c, t) for t in trials for c in contenders for s in simulators_for(c)]
+    modules = {__name__, "pipeline.eval.hand_vla", "pipeline.crosssim.env", *(policy_module(HAND_POLICIES, c.policy) for c in contenders)}
+    checkpoints = [p for c in contenders for v in c.options.values() if isinstance(v, (str, Path)) for p in checkpoint_files(Path(v))]
+    salt = code_digest(*sorted(modules)) + file_digest(*checkpoints)
+    return resumable_map(_job, jobs, workers, staging, "crosssim eval", salt)
 
 
 def paired_by_object(rows: Sequence[Mapping[str, Any]], policy: str, reference: str, other: str) -> dict[str, list[tuple[bool, bool]]]:
@@ -118,20 +119,27 @@ def transfer_ratio(by_object: Mapping[str, Sequence[tuple[bool, bool]]], r: np.r
             "bootstrap_samples": samples, "undefined_resamples": int((~ok).sum()), "objects": len(ref)}  # fmt: skip
 
 
-def summarise(rows: Sequence[Mapping[str, Any]], reference: str, other: str, seed: int, samples: int = BOOTSTRAP_SAMPLES) -> dict[str, Any]:
-    """Per policy: success in each simulator (Wilson 95 %), McNemar on the paired trials, the transfer ratio.
-    The bootstrap draws from `rng(seed, "crosssim_eval", "bootstrap", policy)`."""
+def summarise(rows: Sequence[Mapping[str, Any]], seed: int, samples: int = BOOTSTRAP_SAMPLES, reference: str = REFERENCE) -> dict[str, Any]:
+    """Per policy: success in each simulator it ran in (Wilson 95 %) and, per other simulator, McNemar on
+    the paired trials and the transfer ratio. Bootstraps draw from `rng(seed, "crosssim_eval", "bootstrap",
+    policy, simulator)`."""
     out: dict[str, Any] = {}
     for policy in dict.fromkeys(r["policy"] for r in rows):
-        by_object = paired_by_object(rows, policy, reference, other)
-        pairs = [p for v in by_object.values() for p in v]
-        first = {i: a for i, (a, _) in enumerate(pairs)}
-        second = {i: b for i, (_, b) in enumerate(pairs)}
-        mc = paired_comparison(first, second)
-        out[policy] = {
-            reference: rate_summary(sum(first.values()), len(pairs)), other: rate_summary(sum(second.values()), len(pairs)),
-            "mcnemar": {"pairs": mc["pairs"], f"only_{reference}": mc["only_first"], f"only_{other}": mc["only_second"],
-                        "p_value": round(float(mc["p_value"]), 6)},
-            "transfer_ratio": transfer_ratio(by_object, rng(seed, "crosssim_eval", "bootstrap", policy), samples),
-        }  # fmt: skip
+        ran = list(dict.fromkeys(r["simulator"] for r in rows if r["policy"] == policy))
+        if reference not in ran:
+            raise ValueError(f"policy {policy!r} has no {reference} runs to compare with")
+        entry: dict[str, Any] = {"success": {}, "transfer": {}}
+        for other in (s for s in ran if s != reference):
+            by_object = paired_by_object(rows, policy, reference, other)
+            pairs = [p for v in by_object.values() for p in v]
+            first = {i: a for i, (a, _) in enumerate(pairs)}
+            second = {i: b for i, (_, b) in enumerate(pairs)}
+            mc = paired_comparison(first, second)
+            entry["success"].setdefault(reference, rate_summary(sum(first.values()), len(pairs)))
+            entry["success"][other] = rate_summary(sum(second.values()), len(pairs))
+            entry["transfer"][other] = transfer_ratio(by_object, rng(seed, "crosssim_eval", "bootstrap", policy, other), samples) | {
+                "mcnemar": {"pairs": mc["pairs"], f"only_{reference}": mc["only_first"], f"only_{other}": mc["only_second"],
+                            "p_value": round(float(mc["p_value"]), 6)},
+            }  # fmt: skip
+        out[policy] = entry
     return out

@@ -9,10 +9,12 @@ ticks where it plans. Every number depends on the simulated handheld operator.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pipeline import paths
 from pipeline.codegraph import code_digest
 from pipeline.config import HandDemosConfig, HandVLAEvalConfig, SimConfig
 from pipeline.control.force_adaptive import sample_params as controller_params
@@ -22,8 +24,9 @@ from pipeline.eval.hand_vla_plan import GraspTrial
 from pipeline.rollout.collect import file_digest, resumable_map
 from pipeline.rollout.hand_demo import ClosedLoop, grasp_task, run_handheld_grasp
 from pipeline.seeding import rng
-from pipeline.sim.hand import hand_spec
-from pipeline.sim.objects import cached_catalog
+from pipeline.sim.env import DexEnv, EnvOptions
+from pipeline.sim.hand import WRIST_CAMERA, hand_spec
+from pipeline.sim.objects import Catalog, cached_catalog
 
 
 @dataclass(frozen=True)
@@ -49,8 +52,22 @@ class HandContender:
         return self.label or self.policy
 
 
-def _trial(job: tuple[SimConfig, str, HandDemosConfig, HandVLAEvalConfig, HandContender, GraspTrial]) -> dict[str, Any]:
-    sim, catalog_path, demos, protocol_cfg, contender, trial = job
+def contenders(variants: tuple[str, ...]) -> list[HandContender]:
+    """hand_vla_eval's field: the VLAs (untriggered, wrist camera, the trial's instruction) and the two
+    triggered baselines, the LSTM expert and the force-adaptive controller."""
+    vlas = [
+        HandContender("lerobot", label=f"vla_{v}", cameras=(WRIST_CAMERA,), language=True, options={"path": paths.hand_vla_pretrained(v)})
+        for v in variants
+    ]
+    return [*vlas, HandContender("lstm", options={"checkpoint": paths.LSTM_HAND_MODEL}, trigger=True),
+            HandContender("force_adaptive", trigger=True, sampled_controller=True)]  # fmt: skip
+
+
+def run_trial(
+    sim: SimConfig, catalog_path: str, demos: HandDemosConfig, protocol_cfg: HandVLAEvalConfig, contender: HandContender,
+    trial: GraspTrial, env_class: Callable[[SimConfig, Catalog, EnvOptions], DexEnv] = DexEnv,
+) -> dict[str, Any]:  # fmt: skip
+    """One trial's row: `contender` in the hand slot of `trial`, in `env_class`'s simulator (default MuJoCo)."""
     options = dict(contender.options)
     if contender.sampled_controller:
         options["params"] = controller_params(rng(trial.seed, "controller"), demos.ranges("controller"))
@@ -58,13 +75,18 @@ def _trial(job: tuple[SimConfig, str, HandDemosConfig, HandVLAEvalConfig, HandCo
         options["task"] = grasp_task(trial.target)
     policy = make_hand_policy(contender.policy, hand=hand_spec(sim.hand), dt=1.0 / sim.control_hz, seed=trial.seed, **options)
     closed_loop = ClosedLoop(trigger=contender.trigger, cameras=contender.cameras, protocol=protocol_cfg if trial.protocol == "occlusion" else None)
-    run = run_handheld_grasp(sim, cached_catalog(catalog_path), trial.objects, trial.seed, trial.operator, policy, Source.POLICY, closed_loop=closed_loop)
+    catalog = cached_catalog(catalog_path)
+    run = run_handheld_grasp(sim, catalog, trial.objects, trial.seed, trial.operator, policy, Source.POLICY, closed_loop=closed_loop, env_class=env_class)
     return {
         "policy": contender.name, "triggered": contender.trigger, "protocol": trial.protocol, "split": trial.split,
         "object": trial.target, "trial": trial.index, "n_objects": len(run.objects), "success": run.held,
         "lift_m": run.lift_m, "hold_force_n": run.hold_force_n, "hold_slip_mm": run.hold_slip_mm,
         "sim_unstable": bool(run.health["unstable"]), "rejected_actions": int(getattr(policy, "rejected", 0)),
     }  # fmt: skip  (an unstable trial is a failed one)
+
+
+def _trial(job: tuple[SimConfig, str, HandDemosConfig, HandVLAEvalConfig, HandContender, GraspTrial]) -> dict[str, Any]:
+    return run_trial(*job)
 
 
 def evaluate(
@@ -78,11 +100,11 @@ def evaluate(
         raise ValueError(f"contender names must be unique, got {names}")
     jobs = [(sim, str(catalog_path), demos, cfg, c, t) for t in trials for c in contenders]
     modules = {__name__, "pipeline.rollout.hand_demo", *(policy_module(HAND_POLICIES, c.policy) for c in contenders)}
-    checkpoints = [p for c in contenders for v in c.options.values() if isinstance(v, (str, Path)) for p in _files(Path(v))]
+    checkpoints = [p for c in contenders for v in c.options.values() if isinstance(v, (str, Path)) for p in checkpoint_files(Path(v))]
     salt = code_digest(*sorted(modules)) + file_digest(*checkpoints)
     return resumable_map(_trial, jobs, workers, staging, "hand VLA eval", salt)
 
 
-def _files(path: Path) -> list[Path]:
+def checkpoint_files(path: Path) -> list[Path]:
     """A checkpoint file, or every file of a checkpoint folder (a LeRobot pretrained_model/)."""
     return sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]

@@ -30,14 +30,13 @@ from pipeline import paths
 from pipeline.artifacts import write_json
 from pipeline.config import Params
 from pipeline.errors import ConfigError, exit_on_error
-from pipeline.eval.hand_vla import HandContender, _trial
+from pipeline.eval.hand_vla import HandContender, _trial, contenders
 from pipeline.eval.hand_vla_plan import PROTOCOLS, GraspTrial, plan_trials
 from pipeline.flows.runners import in_worker, task_runner
 from pipeline.params import load_params
 from pipeline.reports.hand_vla import plot, summarise
 from pipeline.sim.hand import WRIST_CAMERA
 from pipeline.sim.objects import load_catalog
-from stages.hand_vla_eval import contenders
 
 DEFAULT_OUT = Path("reports/flows/evaluate")
 

@@ -1,5 +1,6 @@
-"""Cross-simulator evaluation: the paired statistics on synthetic rows, the rollout's simulator argument
-(default MuJoCo), and one real handheld trial in each simulator through the same rollout code."""
+"""Cross-simulator evaluation: the paired statistics on synthetic rows, the trial selection from
+hand_vla_eval's plan, the rollout's simulator argument (default MuJoCo), MuJoCo's images of Bullet's
+state, and real clutter trials in each simulator through the same trial code, resumed from staging."""
 
 from __future__ import annotations
 
@@ -8,13 +9,16 @@ import inspect
 import numpy as np
 import pytest
 
-from pipeline.config import HandDemosConfig, ObjectsConfig, SimConfig
-from pipeline.crosssim.env import BulletDexEnv
-from pipeline.eval.crosssim import paired_by_object, run_crosssim, select_trials, summarise, transfer_ratio
-from pipeline.eval.hand_grasp import Contender, plan_trials, run_trial
+from pipeline.config import HandDemosConfig, HandVLAEvalConfig, ObjectsConfig, SimConfig, replace
+from pipeline.crosssim.env import BulletDexEnv, BulletDexEnvMuJoCoImages
+from pipeline.eval import hand_grasp, hand_vla
+from pipeline.eval.crosssim import paired_by_object, run_crosssim, select_trials, simulators_for, summarise, transfer_ratio
+from pipeline.eval.hand_vla import HandContender
+from pipeline.eval.hand_vla_plan import plan_trials
 from pipeline.rollout.hand_demo import run_hand_demo, run_handheld_grasp
 from pipeline.seeding import rng
-from pipeline.sim.env import DexEnv
+from pipeline.sim.env import DexEnv, EnvOptions
+from pipeline.sim.hand import WRIST_CAMERA
 from pipeline.sim.objects import make_catalog, save_catalog
 
 
@@ -32,17 +36,27 @@ def test_summary_counts_rates_mcnemar_and_ratio():
     outcomes = {f"o{i}": [(True, True), (True, True)] for i in range(5)}
     outcomes |= {"o5": [(True, False), (True, False)], "o6": [(True, False), (True, True)], "o7": [(True, False), (False, True)]}
     outcomes |= {"o8": [(False, False), (True, True)], "o9": [(False, False), (False, False)]}
-    s = summarise(rows_for("p", outcomes), "mujoco", "pybullet", seed=0, samples=4000)["p"]
-    assert (s["mujoco"]["success"], s["pybullet"]["success"], s["mujoco"]["trials"]) == (16, 13, 20)
-    assert s["mujoco"]["ci95_low"] < 0.8 < s["mujoco"]["ci95_high"]
-    assert s["mcnemar"] == {"pairs": 20, "only_mujoco": 4, "only_pybullet": 1, "p_value": pytest.approx(0.375)}
-    t = s["transfer_ratio"]
+    s = summarise(rows_for("p", outcomes), seed=0, samples=4000)["p"]
+    mj, bt = s["success"]["mujoco"], s["success"]["pybullet"]
+    assert (mj["success"], bt["success"], mj["trials"]) == (16, 13, 20)
+    assert mj["ci95_low"] < 0.8 < mj["ci95_high"]
+    t = s["transfer"]["pybullet"]
+    assert t["mcnemar"] == {"pairs": 20, "only_mujoco": 4, "only_pybullet": 1, "p_value": pytest.approx(0.375)}
     assert t["ratio"] == 0.8125 and t["objects"] == 10 and t["undefined_resamples"] == 0
     assert t["ci_low"] < 0.8125 < t["ci_high"] <= 1.0  # no object does better in PyBullet: no resample exceeds 1
-    # reproducible from the seed, different with another
-    again = summarise(rows_for("p", outcomes), "mujoco", "pybullet", seed=0, samples=4000)["p"]["transfer_ratio"]
-    other = summarise(rows_for("p", outcomes), "mujoco", "pybullet", seed=1, samples=4000)["p"]["transfer_ratio"]
-    assert again == t and (other["ci_low"], other["ci_high"]) != (t["ci_low"], t["ci_high"])
+    # the bootstrap draws from the documented stream of the seed
+    direct = transfer_ratio(paired_by_object(rows_for("p", outcomes), "p", "mujoco", "pybullet"), rng(0, "crosssim_eval", "bootstrap", "p", "pybullet"), 4000)
+    assert {k: v for k, v in t.items() if k != "mcnemar"} == direct
+
+
+def test_summary_has_a_ratio_per_other_simulator():
+    rows = rows_for("v", {"a": [(True, True)], "b": [(True, False)]})
+    rows += [dict(r, simulator="pybullet_mujoco_images", success=True) for r in rows if r["simulator"] == "pybullet"]
+    s = summarise(rows, seed=0, samples=100)["v"]
+    assert list(s["success"]) == ["mujoco", "pybullet", "pybullet_mujoco_images"]
+    assert (s["transfer"]["pybullet"]["ratio"], s["transfer"]["pybullet_mujoco_images"]["ratio"]) == (0.5, 1.0)
+    with pytest.raises(ValueError, match="no mujoco runs"):
+        summarise([r for r in rows if r["simulator"] != "mujoco"], seed=0)
 
 
 def test_bootstrap_resamples_objects_not_trials():
@@ -66,7 +80,7 @@ def test_bootstrap_interval_matches_a_direct_computation():
 
 
 def test_no_reference_success_gives_no_ratio():
-    t = summarise(rows_for("p", {"a": [(False, True)], "b": [(False, False)]}), "mujoco", "pybullet", 0, 200)["p"]["transfer_ratio"]
+    t = summarise(rows_for("p", {"a": [(False, True)], "b": [(False, False)]}), 0, 200)["p"]["transfer"]["pybullet"]
     assert t["ratio"] is None and t["ci_low"] is None and t["undefined_resamples"] == 200
 
 
@@ -82,39 +96,65 @@ def test_unpaired_or_duplicated_trials_are_errors():
         transfer_ratio({"a": [(True, True)]}, rng(0), samples=0)
 
 
-def test_trials_are_lstm_hand_eval_trials(catalog):
-    cfg = HandDemosConfig()
-    trials = select_trials(cfg, catalog, 0, "hand_train", 5, 1, plan_size=12)
-    plan = [c for c, _ in plan_trials(cfg, catalog, 0, "hand_train", 12)]
-    assert trials == plan[:5] and len({t.object for t in trials}) == 5
-    two = select_trials(cfg, catalog, 0, "hand_train", 3, 2, plan_size=12)
-    assert [t.object for t in two].count(trials[0].object) == 2 and len({t.object for t in two}) == 3
-    with pytest.raises(ValueError, match="n_objects must be in 1..60"):
-        select_trials(cfg, catalog, 0, "hand_train", 61, 1, plan_size=12)
-    with pytest.raises(ValueError, match="needs two simulators"):
-        run_crosssim(SimConfig(), "x", trials, "hand_train", [], {"mujoco": DexEnv}, 1)
+SIM = replace(SimConfig(), image_height=48, image_width=64)
+
+
+def test_trials_are_the_first_clutter_trials_of_each_split(catalog):
+    plan = plan_trials(HandVLAEvalConfig(clutter_trials=(("hand_train", 8), ("unseen", 4))), catalog, 0, HandDemosConfig().ranges("operator"))
+    clutter = plan["clutter"]
+    trials = select_trials(clutter, {"hand_train": 3, "unseen": 2})
+    assert trials == [t for t in clutter if t.split == "hand_train"][:3] + [t for t in clutter if t.split == "unseen"][:2]
+    assert len({t.target for t in trials}) == 5  # the plan cycles over each split's objects
+    with pytest.raises(ValueError, match="'unseen' wants 5 trials; hand_vla_eval's plan has 4"):
+        select_trials(clutter, {"unseen": 5})
+
+
+def test_vision_policies_also_run_with_mujoco_images():
+    vla = HandContender("lerobot", label="vla_x", cameras=(WRIST_CAMERA,))
+    assert simulators_for(vla) == ("mujoco", "pybullet", "pybullet_mujoco_images")
+    assert simulators_for(HandContender("force_adaptive", trigger=True)) == ("mujoco", "pybullet")
 
 
 def test_rollout_defaults_to_mujoco():
-    for fn in (run_handheld_grasp, run_hand_demo, run_trial):
+    for fn in (run_handheld_grasp, run_hand_demo, hand_grasp.run_trial, hand_vla.run_trial):
         assert inspect.signature(fn).parameters["env_class"].default is DexEnv
 
 
-def test_one_real_trial_in_each_simulator(catalog, tmp_path):
-    """The force-adaptive controller on one lstm_hand_eval trial, through run_trial, in MuJoCo and PyBullet."""
+def test_mujoco_draws_bullet_state(catalog):
+    """BulletDexEnvMuJoCoImages' images are MuJoCo's of the same scene (Bullet's TinyRenderer's are not)."""
+    sim = replace(SIM, render=True, tactile=False, cameras=(WRIST_CAMERA, "scene_left"))
+    names = {"objects": catalog.names("hand_train")[:3], "hand_pose": (0.08, -0.06, 0.15, 0.0, 1.0, 0.0, 0.0)}
+    images = {}
+    for cls in (DexEnv, BulletDexEnvMuJoCoImages, BulletDexEnv):
+        env = cls(sim, catalog, EnvOptions(mode="handheld", scene="clutter"))
+        try:
+            obs, _ = env.reset(seed=3, options=names)
+            images[cls] = np.concatenate([obs[f"image_{WRIST_CAMERA}"], obs["image_scene_left"]], axis=1).astype(int)
+        finally:
+            env.close()
+    mirror = np.abs(images[DexEnv] - images[BulletDexEnvMuJoCoImages]).mean()
+    tiny = np.abs(images[DexEnv] - images[BulletDexEnv]).mean()
+    assert mirror < 5.0 < tiny, (mirror, tiny)  # at reset only settling differs; TinyRenderer shades differently
+
+
+def test_clutter_trials_in_each_simulator_resume(catalog, tmp_path):
+    """The force-adaptive controller on one hand_vla_eval clutter trial in MuJoCo and PyBullet, through
+    hand_vla.run_trial; a second call reads the staged runs."""
     path = tmp_path / "catalog.parquet"
     save_catalog(make_catalog(ObjectsConfig(), seed=0), path)  # the conftest catalog, as a file for the workers
-    spec = select_trials(HandDemosConfig(), catalog, 0, "hand_train", 1, 1, plan_size=1)
-    rows = run_crosssim(SimConfig(), str(path), spec, "hand_train", [Contender("force_adaptive", params_from_trial="controller")],
-                        {"mujoco": DexEnv, "pybullet": BulletDexEnv}, workers=1)  # fmt: skip
-    assert [r["simulator"] for r in rows] == ["mujoco", "pybullet"]
-    assert {r["object"] for r in rows} == {spec[0].object}
-    direct = run_trial(SimConfig(), str(path), Contender("force_adaptive", params_from_trial="controller"), spec[0], "hand_train")
+    cfg, demos = HandVLAEvalConfig(clutter_trials=(("hand_train", 1),), clutter_objects=(3, 3)), HandDemosConfig()
+    trials = select_trials(plan_trials(cfg, catalog, 0, demos.ranges("operator"))["clutter"], {"hand_train": 1})
+    fa = HandContender("force_adaptive", trigger=True, sampled_controller=True)
+    rows = run_crosssim(SimConfig(), path, demos, cfg, trials, [fa], workers=1, staging=tmp_path / "staging")
+    assert [r["simulator"] for r in rows] == ["mujoco", "pybullet"] and {r["object"] for r in rows} == {trials[0].target}
+    direct = hand_vla.run_trial(SimConfig(), str(path), demos, cfg, fa, trials[0])
     assert {k: v for k, v in rows[0].items() if k != "simulator"} == direct  # MuJoCo: the default path, unchanged
     for r in rows:
-        assert isinstance(r["success"], bool) and not r["sim_unstable"] and r["lift_m"] > 0.01, r
-    s = summarise(rows, "mujoco", "pybullet", 0, 100)["force_adaptive"]
-    assert s["mcnemar"]["pairs"] == 1
+        assert isinstance(r["success"], bool) and not r["sim_unstable"] and r["n_objects"] == 3, r
+    assert run_crosssim(SimConfig(), path, demos, cfg, trials, [fa], workers=1, staging=tmp_path / "staging") == rows
+    assert summarise(rows, 0, 100)["force_adaptive"]["transfer"]["pybullet"]["mcnemar"]["pairs"] == 1
+    with pytest.raises(ValueError, match="contender names must be unique"):
+        run_crosssim(SimConfig(), path, demos, cfg, trials, [fa, fa], workers=1, staging=tmp_path / "other")
 
 
 def test_lstm_runs_in_both_simulators(catalog, tmp_path):
@@ -129,8 +169,9 @@ def test_lstm_runs_in_both_simulators(catalog, tmp_path):
     policy = LSTMHandPolicy.create(LSTMHandConfig(window=8, hidden_size=16, head_hidden=16), dims, norm,
                                    Normalization(np.zeros(12, np.float32), np.ones(12, np.float32)), seed=0)  # fmt: skip
     checkpoint = policy.save(tmp_path / "lstm.pt")
-    spec = select_trials(HandDemosConfig(), catalog, 0, "hand_train", 1, 1, plan_size=1)
-    rows = run_crosssim(SimConfig(), str(path), spec, "hand_train", [Contender("lstm", {"checkpoint": str(checkpoint)})],
-                        {"mujoco": DexEnv, "pybullet": BulletDexEnv}, workers=1)  # fmt: skip
+    cfg, demos = HandVLAEvalConfig(clutter_trials=(("hand_train", 1),), clutter_objects=(2, 2)), HandDemosConfig()
+    trials = select_trials(plan_trials(cfg, catalog, 0, demos.ranges("operator"))["clutter"], {"hand_train": 1})
+    lstm = HandContender("lstm", options={"checkpoint": str(checkpoint)}, trigger=True)
+    rows = run_crosssim(SimConfig(), path, demos, cfg, trials, [lstm], workers=1, staging=tmp_path / "staging")
     assert [(r["simulator"], r["policy"]) for r in rows] == [("mujoco", "lstm"), ("pybullet", "lstm")]
     assert all(isinstance(r["success"], bool) and np.isfinite(r["lift_m"]) for r in rows)

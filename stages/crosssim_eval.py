@@ -1,0 +1,70 @@
+"""Stage `crosssim_eval`: hand policies in MuJoCo and in its PyBullet twin (pipeline/crosssim) on the
+first trials of hand_vla_eval's clutter plan: the same seeded scenes, operators and seeds, through the
+same trial code. Vision-free policies (the force-adaptive controller, the LSTM) isolate the contact
+model; a VLA runs twice in PyBullet, with Bullet's renderer and with MuJoCo's drawing Bullet's state.
+
+Writes reports/crosssim_eval/ (metrics.json: transfer ratio per policy and simulator; report.json:
+success with Wilson 95 % intervals, McNemar, bootstrap intervals over objects, every run, and whether
+the MuJoCo runs reproduce hand_vla_eval's; transfer.png). Finished runs are kept in
+data/staging/crosssim_eval: an interrupted evaluation resumes. Every figure depends on the simulated
+handheld operator model.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from pipeline import paths
+from pipeline.artifacts import wall_time_s, write_report
+from pipeline.errors import ConfigError, exit_on_error
+from pipeline.eval.crosssim import REFERENCE, SIMULATORS, run_crosssim, select_trials, summarise
+from pipeline.eval.hand_vla import contenders
+from pipeline.eval.hand_vla_plan import plan_trials
+from pipeline.parallel import worker_count
+from pipeline.reports.crosssim import NOTE, headline, plot, table
+from pipeline.sim.objects import load_catalog
+from stages._common import parse
+
+
+def reproduces(rows: list[dict[str, Any]], reference_rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """How many of this stage's MuJoCo runs give hand_vla_eval's outcome for the same (policy, trial)."""
+    key = lambda r: (r["policy"], r["protocol"], r["split"], r["trial"])  # noqa: E731
+    theirs = {key(r): bool(r["success"]) for r in reference_rows}
+    ours = [r for r in rows if r["simulator"] == REFERENCE and key(r) in theirs]
+    same = sum(bool(r["success"]) == theirs[key(r)] for r in ours)
+    return {"compared": len(ours), "same_outcome": same, "differ": [list(key(r)) for r in ours if bool(r["success"]) != theirs[key(r)]]}
+
+
+def main() -> None:
+    _, params = parse(__doc__)
+    cfg = params.crosssim_eval
+    field = {c.name: c for c in contenders(params.hand_vla.variants)}
+    unknown = [p for p in cfg.policies if p not in field]
+    if unknown:
+        raise ConfigError(f"params.yaml: crosssim_eval.policies: {unknown} are not hand_vla_eval's contenders {sorted(field)}")
+    plan = plan_trials(params.hand_vla_eval, load_catalog(paths.CATALOG), params.seed, params.hand_demos.ranges("operator"))
+    trials = select_trials(plan["clutter"], dict(cfg.clutter_trials))
+    chosen = [field[p] for p in cfg.policies]
+    rows = run_crosssim(params.sim, Path(paths.CATALOG), params.hand_demos, params.hand_vla_eval, trials, chosen,
+                        worker_count(cfg.workers), paths.CROSSSIM_EVAL_STAGING)  # fmt: skip
+    summary = summarise(rows, params.seed, cfg.bootstrap)
+    reference = json.loads(Path(paths.HAND_VLA_EVAL.report).read_text())["trials"]
+    report = {
+        "summary": summary, "table": table(summary),
+        "protocol": {"plan": "hand_vla_eval's clutter trials, the first of each split in plan order (docs/hand_vla_eval.md)",
+                     "clutter_trials": dict(cfg.clutter_trials), "reference": REFERENCE,
+                     "simulators": {k: v.__name__ for k, v in SIMULATORS.items()},
+                     "success": "grasped, lifted >= 0.08 m and physics stable, as hand_vla_eval",
+                     "transfer_ratio": "other simulator's success / MuJoCo's; percentile bootstrap over objects"},
+        "mujoco_reproduces_hand_vla_eval": reproduces(rows, reference),
+        "note": NOTE, "trials": rows, "wall_time_s": wall_time_s(),
+    }  # fmt: skip
+    write_report(report, paths.CROSSSIM_EVAL.report, paths.CROSSSIM_EVAL.metrics, headline(summary))
+    plot(summary, paths.CROSSSIM_EVAL_PLOT)
+    print(report["table"])
+
+
+if __name__ == "__main__":
+    exit_on_error(main)
