@@ -1,11 +1,11 @@
 """BulletDexEnv: DexEnv's world and contract in PyBullet, so any hand or arm policy runs in both.
 
 It is a DexEnv: the same constructor, action and observation spaces, `reset(seed=..., options=...)`
-(the same seeded object draw and scene layout, the same `objects` / `hand_pose` options), the same
-`step(action)` keys and semantics (held targets, NaN rejection, the (k, 6) arm stream and its rate
-limit, `object_load`, occlusion), the same observation keys, shapes, dtypes, units and frames, and
-the same `info` (success signals, physics health, rejected commands). Only the physics underneath
-is Bullet's: `model` and `data` stay None, `world` holds the PyBullet handles.
+(the same seeded object draw and scene layout, the same `objects` / `hand_pose` options), DexEnv's own
+`step(action)` with its keys and semantics (held targets, NaN rejection, the (k, 6) arm stream and its
+rate limit, `object_load`, occlusion) over Bullet's hooks, the same observation keys, shapes, dtypes,
+units and frames, and the same `info` (success signals, physics health, rejected commands). Only the
+physics underneath is Bullet's: `model` and `data` stay None, `world` holds the PyBullet handles.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from pipeline.crosssim.actuation import SoftWeld, add_couplings, apply_object_gr
 from pipeline.crosssim.success import BulletHealth, BulletSuccessTracker
 from pipeline.crosssim.tactile import BulletTactileSensor
 from pipeline.crosssim.world import GRAVITY, BulletWorld, build_world
-from pipeline.guard import CommandGuard, finite
+from pipeline.guard import CommandGuard
 from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.env import SETTLE_S, DexEnv, EnvOptions
 from pipeline.sim.hand import BASE_BODY, PREFIX
@@ -46,42 +46,29 @@ class BulletDexEnv(DexEnv):
 
     # ------------------------------------------------------------ episode
 
-    def step(self, action: dict[str, np.ndarray]) -> tuple[dict, float, bool, bool, dict]:
-        if self.world is None:
-            raise RuntimeError("call reset() before step()")
-        if "hand" in action:
-            hand = self.guard("hand", action["hand"], (self.hand.n_actuators,))
-            if hand is not None:
-                self._hand_target = np.clip(hand, self.action_space["hand"].low, self.action_space["hand"].high)
-        arm_stream = np.zeros((1, 0))
-        if "arm" in action:
-            if self.options.mode != "arm":
-                raise KeyError("action key 'arm' is for arm mode; in handheld mode send a 'base' pose target")
-            arm_stream = np.atleast_2d(np.asarray(action["arm"], dtype=float))
-            if arm_stream.ndim != 2 or arm_stream.shape[1] != 6:
-                raise ValueError(f"action 'arm' must be (6,) or (k, 6) joint targets, got shape {np.shape(action['arm'])}")
-        if "base" in action:
-            if self.options.mode != "handheld":
-                raise KeyError("action key 'base' is for handheld mode; in arm mode send 'arm' joint targets")
-            pose = self.guard("base", action["base"], (7,))
-            if pose is not None and np.linalg.norm(pose[3:]) > 1e-9:
-                self.weld.target = np.concatenate([pose[:3], pose[3:] / np.linalg.norm(pose[3:])])
-        loads = self._loads()
-        groups = np.array_split(np.arange(self.sim.substeps), len(arm_stream))
-        for want, group in zip(arm_stream, groups):
-            if want.size and not finite(want):
-                self.guard.rejected["arm"] += 1
-            elif want.size:
-                rate = self._arm_rate * len(group) / self.sim.substeps
-                self._arm_target = self._arm_target + np.clip(want - self._arm_target, -rate, rate)
-            for _ in range(len(group) * self.PHYSICS_REFINEMENT):
-                self._physics_step(loads)
-        self.time += self.dt
+    # ------------------------------------------------------------ the simulator under DexEnv.step()
+
+    def _ready(self) -> bool:
+        return self.world is not None
+
+    def _set_hand_target(self, target: np.ndarray) -> None:
+        self._hand_target = target  # the servos read it every physics step
+
+    def _set_base_target(self, pose: np.ndarray) -> None:
+        self.weld.target = pose
+
+    def _set_arm_target(self, target: np.ndarray) -> None:
+        self._arm_target = target
+
+    def _begin_tick(self) -> None:
+        self._tick_loads = self._loads()
+
+    def _physics_steps(self, n: int) -> None:
+        for _ in range(n * self.PHYSICS_REFINEMENT):
+            self._physics_step(self._tick_loads)
+
+    def _update_health(self) -> None:
         self.health.update(self.world, self.time)
-        obs = self._observe()
-        info = self._info()
-        truncated = self.time >= self.options.max_time_s - 1e-9
-        return obs, 0.0, False, truncated, info
 
     def close(self) -> None:
         super().close()

@@ -110,16 +110,21 @@ class DexEnv(gym.Env):
         return self._observe(), self._info()
 
     def step(self, action: dict[str, np.ndarray]) -> tuple[dict, float, bool, bool, dict]:
-        if self.model is None:
+        """One control tick: the action's targets (guarded: a NaN or misshapen command is rejected and
+        counted, the last good target held), then `sim.substeps` physics steps. A (k, 6) arm stream
+        (e.g. a 90 Hz teleop command stream inside this 30 Hz tick) is applied in k even groups of
+        substeps, each target rate-limited to the UR3e joint speeds. The simulator underneath is this
+        class's `_set_*` / `_physics_step` hooks (a subclass, e.g. the PyBullet twin, swaps them)."""
+        if not self._ready():
             raise RuntimeError("call reset() before step()")
-        m, d = self.model, self.data
         if "hand" in action:
             hand = self.guard("hand", action["hand"], (self.hand.n_actuators,))
             if hand is not None:
-                self._hand_target = np.clip(hand, self.action_space["hand"].low, self.action_space["hand"].high)
-                d.ctrl[self._hand_act] = self._hand_target
+                self._set_hand_target(np.clip(hand, self.action_space["hand"].low, self.action_space["hand"].high))
         arm_stream = np.zeros((1, 0))
         if "arm" in action:
+            if self.options.mode != "arm":
+                raise KeyError("action key 'arm' is for arm mode; in handheld mode send a 'base' pose target")
             arm_stream = np.atleast_2d(np.asarray(action["arm"], dtype=float))
             if arm_stream.ndim != 2 or arm_stream.shape[1] != 6:
                 raise ValueError(f"action 'arm' must be (6,) or (k, 6) joint targets, got shape {np.shape(action['arm'])}")
@@ -128,27 +133,50 @@ class DexEnv(gym.Env):
                 raise KeyError("action key 'base' is for handheld mode; in arm mode send 'arm' joint targets")
             pose = self.guard("base", action["base"], (7,))
             if pose is not None and np.linalg.norm(pose[3:]) > 1e-9:
-                d.mocap_pos[self._mocap] = pose[:3]
-                d.mocap_quat[self._mocap] = pose[3:] / np.linalg.norm(pose[3:])
-        self._apply_load()
-        # a (k, 6) arm stream (e.g. a 90 Hz teleop command stream inside this 30 Hz tick) is applied
-        # in k even groups of physics substeps, each target rate-limited to the UR3e joint speeds
+                self._set_base_target(np.concatenate([pose[:3], pose[3:] / np.linalg.norm(pose[3:])]))
+        self._begin_tick()
         groups = np.array_split(np.arange(self.sim.substeps), len(arm_stream))
         for want, group in zip(arm_stream, groups):
             if want.size and not finite(want):
                 self.guard.rejected["arm"] += 1  # hold the last good target for this part of the tick
             elif want.size:
                 rate = self._arm_rate * len(group) / self.sim.substeps
-                self._arm_target = self._arm_target + np.clip(want - self._arm_target, -rate, rate)
-                d.ctrl[self._arm_act] = self._arm_target
-            for _ in group:
-                mujoco.mj_step(m, d)
+                self._set_arm_target(self._arm_target + np.clip(want - self._arm_target, -rate, rate))
+            self._physics_steps(len(group))
         self.time += self.dt
-        self.health.update(m, d, self.time)
+        self._update_health()
         obs = self._observe()
         info = self._info()
         truncated = self.time >= self.options.max_time_s - 1e-9
         return obs, 0.0, False, truncated, info
+
+    # ------------------------------------------------------------ the simulator under step()
+
+    def _ready(self) -> bool:
+        return self.model is not None
+
+    def _set_hand_target(self, target: np.ndarray) -> None:
+        self._hand_target = target
+        self.data.ctrl[self._hand_act] = target
+
+    def _set_base_target(self, pose: np.ndarray) -> None:
+        """The handheld operator's hand pose target (7,), unit quaternion: the weld's mocap body."""
+        self.data.mocap_pos[self._mocap] = pose[:3]
+        self.data.mocap_quat[self._mocap] = pose[3:]
+
+    def _set_arm_target(self, target: np.ndarray) -> None:
+        self._arm_target = target
+        self.data.ctrl[self._arm_act] = target
+
+    def _begin_tick(self) -> None:
+        self._apply_load()
+
+    def _physics_steps(self, n: int) -> None:
+        for _ in range(n):
+            mujoco.mj_step(self.model, self.data)
+
+    def _update_health(self) -> None:
+        self.health.update(self.model, self.data, self.time)
 
     def close(self) -> None:
         if self._cameras is not None:

@@ -83,6 +83,13 @@ def test_clear_errors(catalog, sim):
         env.reset(seed=0, options={"objects": ["unicorn"]})
     with pytest.raises(UnknownNameError, match="unknown placement"):
         DexEnv(sim, catalog, EnvOptions(placement="upside")).reset(seed=0)
+    with pytest.raises(RuntimeError, match="call reset"):
+        DexEnv(sim, catalog, EnvOptions()).step({})
+    for mode, key, size in (("handheld", "arm", 6), ("arm", "base", 7)):
+        other = DexEnv(sim, catalog, EnvOptions(mode=mode))
+        other.reset(seed=0)
+        with pytest.raises(KeyError, match=f"'{key}' is for {'arm' if key == 'arm' else 'handheld'} mode"):
+            other.step({key: np.zeros(size)})
 
 
 def test_a_90hz_arm_command_stream_is_applied_across_the_tick(sim, catalog):
