@@ -682,6 +682,7 @@ stages:
       - stages/_common.py
       - pipeline/crosssim
       - pipeline/eval/crosssim.py
+      - pipeline/eval/transfer.py
       - pipeline/reports/crosssim.py
       - stages/crosssim_eval.py
     params:

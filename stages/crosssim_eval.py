@@ -18,12 +18,14 @@ from typing import Any
 
 from pipeline import paths
 from pipeline.artifacts import wall_time_s, write_report
+from pipeline.config import TACTILE_VARIANTS
 from pipeline.errors import ConfigError, exit_on_error
-from pipeline.eval.crosssim import REFERENCE, SIMULATORS, run_crosssim, select_trials, summarise
+from pipeline.eval.crosssim import SIMULATORS, run_crosssim, select_trials
 from pipeline.eval.hand_vla import contenders
 from pipeline.eval.hand_vla_plan import plan_trials
+from pipeline.eval.transfer import REFERENCE, summarise, tactile_comparisons
 from pipeline.parallel import worker_count
-from pipeline.reports.crosssim import NOTE, headline, plot, table
+from pipeline.reports.crosssim import NOTE, difference_table, headline, plot, table
 from pipeline.sim.objects import load_catalog
 from stages._common import parse
 
@@ -50,9 +52,13 @@ def main() -> None:
     rows = run_crosssim(params.sim, Path(paths.CATALOG), params.hand_demos, params.hand_vla_eval, trials, chosen,
                         worker_count(cfg.workers), paths.CROSSSIM_EVAL_STAGING)  # fmt: skip
     summary = summarise(rows, params.seed, cfg.bootstrap)
+    # does touch make a VLA more robust to the change of simulator? each tactile variant against none
+    vlas = [f"vla_{v}" for v in TACTILE_VARIANTS]
+    pairs = [(vlas[0], v) for v in vlas[1:]]
+    differences = [d for sim in SIMULATORS if sim != REFERENCE for d in tactile_comparisons(rows, pairs, sim, params.seed, cfg.bootstrap)]
     reference = json.loads(Path(paths.HAND_VLA_EVAL.report).read_text())["trials"]
     report = {
-        "summary": summary, "table": table(summary),
+        "summary": summary, "table": table(summary), "tactile": differences, "tactile_table": difference_table(differences),
         "protocol": {"plan": "hand_vla_eval's clutter trials, the first of each split in plan order (docs/hand_vla_eval.md)",
                      "clutter_trials": dict(cfg.clutter_trials), "reference": REFERENCE,
                      "simulators": {k: v.__name__ for k, v in SIMULATORS.items()},
@@ -64,6 +70,7 @@ def main() -> None:
     write_report(report, paths.CROSSSIM_EVAL.report, paths.CROSSSIM_EVAL.metrics, headline(summary))
     plot(summary, paths.CROSSSIM_EVAL_PLOT)
     print(report["table"])
+    print(report["tactile_table"])
 
 
 if __name__ == "__main__":

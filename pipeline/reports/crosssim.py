@@ -21,9 +21,18 @@ LABELS = {"mujoco": "MuJoCo", "pybullet": "PyBullet", "pybullet_mujoco_images": 
 COLOURS = {"mujoco": "#4c72b0", "pybullet": "#dd8452", "pybullet_mujoco_images": "#55a868"}
 
 
+PHYSICS_ONLY = ("pybullet_mujoco_images", "pybullet")  # the run that changes the physics alone: a VLA's, then the others'
+
+
+def physics_only(transfer: Mapping[str, Any]) -> str:
+    """The simulator whose ratio measures the contact model alone for this policy."""
+    return next(s for s in PHYSICS_ONLY if s in transfer)
+
+
 def headline(summary: Mapping[str, Any]) -> list[str]:
-    """Metric keys: each policy's transfer ratio to PyBullet (the MuJoCo-images ratios are in the report)."""
-    return [f"summary.{p}.transfer.pybullet.ratio" for p in summary]
+    """Metric keys: each policy's transfer ratio with only the physics changed (a VLA's on MuJoCo's images;
+    its ratio with Bullet's renderer too is in the report)."""
+    return [f"summary.{p}.transfer.{physics_only(v['transfer'])}.ratio" for p, v in summary.items()]
 
 
 def table(summary: Mapping[str, Any]) -> str:
@@ -34,8 +43,17 @@ def table(summary: Mapping[str, Any]) -> str:
             cell = f"{100 * s['rate']:.1f} % ({100 * s['ci95_low']:.1f}-{100 * s['ci95_high']:.1f}), n = {s['trials']}"
             t = v["transfer"].get(sim)
             ratio = "reference" if t is None else ("undefined" if t["ratio"] is None else f"{t['ratio']:.2f} ({t['ci_low']:.2f}-{t['ci_high']:.2f})")
-            p = "" if t is None else f"{t['mcnemar']['p_value']:.3g}"
+            p = "" if t is None else (f"{t['mcnemar']['p_value']:.3g}" if t["mcnemar"]["p_value"] > 0 else "< 1e-6")
             lines.append(f"| {policy} | {sim} | {cell} | {ratio} | {p} |")
+    return "\n".join(lines)
+
+
+def difference_table(differences: Sequence[Mapping[str, Any]]) -> str:
+    """A Markdown table of transfer-ratio differences between policies (second minus first)."""
+    lines = ["| second - first | simulator | ratio difference (95 % paired bootstrap CI) |", "|---|---|---|"]
+    for d in differences:
+        cell = "undefined" if d["difference"] is None else f"{d['difference']:+.2f} ({d['ci_low']:+.2f} to {d['ci_high']:+.2f})"
+        lines.append(f"| {d['second']} - {d['first']} | {d['simulator']} | {cell} |")
     return "\n".join(lines)
 
 

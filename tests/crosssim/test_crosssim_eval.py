@@ -12,9 +12,11 @@ import pytest
 from pipeline.config import HandDemosConfig, HandVLAEvalConfig, ObjectsConfig, SimConfig, replace
 from pipeline.crosssim.env import BulletDexEnv, BulletDexEnvMuJoCoImages
 from pipeline.eval import hand_grasp, hand_vla
-from pipeline.eval.crosssim import paired_by_object, run_crosssim, select_trials, simulators_for, summarise, transfer_ratio
+from pipeline.eval.crosssim import run_crosssim, select_trials, simulators_for
 from pipeline.eval.hand_vla import HandContender
 from pipeline.eval.hand_vla_plan import plan_trials
+from pipeline.eval.transfer import paired_by_object, ratio_difference, summarise, tactile_comparisons, transfer_ratio
+from pipeline.reports.crosssim import difference_table, headline, table
 from pipeline.rollout.hand_demo import run_hand_demo, run_handheld_grasp
 from pipeline.seeding import rng
 from pipeline.sim.env import DexEnv, EnvOptions
@@ -57,6 +59,29 @@ def test_summary_has_a_ratio_per_other_simulator():
     assert (s["transfer"]["pybullet"]["ratio"], s["transfer"]["pybullet_mujoco_images"]["ratio"]) == (0.5, 1.0)
     with pytest.raises(ValueError, match="no mujoco runs"):
         summarise([r for r in rows if r["simulator"] != "mujoco"], seed=0)
+
+
+def test_ratio_difference_is_paired_over_objects():
+    gen = np.random.default_rng(2)
+    a = {f"o{i}": [(bool(x), bool(y))] for i, (x, y) in enumerate(gen.random((30, 2)) < [0.8, 0.4])}
+    same = ratio_difference(a, a, rng(0, "d"), samples=500)
+    assert (same["difference"], same["ci_low"], same["ci_high"]) == (0.0, 0.0, 0.0)  # one draw serves both ratios
+    b = {k: [(x, x)] for k, [(x, _)] in a.items()}  # b transfers perfectly
+    d = ratio_difference(a, b, rng(0, "d"), samples=500)
+    ra = transfer_ratio(a, rng(0, "x"), 10)["ratio"]
+    assert d["difference"] == pytest.approx(1.0 - ra, abs=1e-4) and d["ci_low"] > 0 and d["undefined_resamples"] == 0
+    with pytest.raises(ValueError, match="different objects"):
+        ratio_difference(a, {"zz": [(True, True)]}, rng(0, "d"))
+
+
+def test_tactile_comparisons_and_tables():
+    rows = rows_for("vla_none", {"a": [(True, False)], "b": [(True, True)]}) + rows_for("vla_force", {"a": [(True, True)], "b": [(True, True)]})
+    diffs = tactile_comparisons(rows, [("vla_none", "vla_force"), ("vla_none", "vla_force_spatial")], "pybullet", 0, 200)
+    assert [(d["first"], d["second"], d["difference"]) for d in diffs] == [("vla_none", "vla_force", 0.5)]  # force_spatial never ran
+    assert "| vla_force - vla_none | pybullet | +0.50" in difference_table(diffs)
+    s = summarise(rows, 0, 100)
+    assert headline(s) == ["summary.vla_none.transfer.pybullet.ratio", "summary.vla_force.transfer.pybullet.ratio"]
+    assert "| vla_none | mujoco | 100.0 % (" in table(s) and "| reference |" in table(s)
 
 
 def test_bootstrap_resamples_objects_not_trials():
@@ -113,6 +138,9 @@ def test_vision_policies_also_run_with_mujoco_images():
     vla = HandContender("lerobot", label="vla_x", cameras=(WRIST_CAMERA,))
     assert simulators_for(vla) == ("mujoco", "pybullet", "pybullet_mujoco_images")
     assert simulators_for(HandContender("force_adaptive", trigger=True)) == ("mujoco", "pybullet")
+    vla_rows = rows_for("vla_x", {"a": [(True, True)]})
+    vla_rows += [dict(r, simulator="pybullet_mujoco_images") for r in vla_rows if r["simulator"] == "pybullet"]
+    assert headline(summarise(vla_rows, 0, 10)) == ["summary.vla_x.transfer.pybullet_mujoco_images.ratio"]  # the physics-only ratio
 
 
 def test_rollout_defaults_to_mujoco():
