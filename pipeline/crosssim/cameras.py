@@ -1,5 +1,7 @@
 """The same three cameras in the PyBullet twin (poses and fields of view from pipeline/sim), drawn by
-Bullet's CPU TinyRenderer: other shading, no shadows; images (H, W, 3) uint8 as CameraRig's."""
+Bullet's CPU TinyRenderer: other shading, no shadows; images (H, W, 3) uint8 as CameraRig's. Where no
+body is drawn (the segmentation mask's -1) the image has MuJoCo's background, black, not
+TinyRenderer's white: the renderers still differ in shading and lighting, not in an empty sky."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ from pipeline.sim.physics import matrix_from_quat
 from pipeline.sim.world import SCENE_CAMERAS
 
 NEAR_M, FAR_M = 0.01, 5.0
+BACKGROUND_RGB = (0, 0, 0)  # MuJoCo's, with no skybox in the scene
 
 
 def view_matrix(eye: np.ndarray, R: np.ndarray) -> list[float]:
@@ -47,8 +50,10 @@ class BulletCameraRig:
         for cam in self.cameras:
             eye, R, fovy = self.pose(cam)
             proj = self.world.client.computeProjectionMatrixFOV(fovy, w / h, NEAR_M, FAR_M)
-            img = self.world.client.getCameraImage(w, h, view_matrix(eye, R), proj, renderer=pb.ER_TINY_RENDERER)[2]
-            out[cam] = np.asarray(img, dtype=np.uint8).reshape(h, w, 4)[..., :3].copy()
+            _, _, rgba, _, seg = self.world.client.getCameraImage(w, h, view_matrix(eye, R), proj, renderer=pb.ER_TINY_RENDERER)
+            img = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[..., :3].copy()
+            img[np.asarray(seg).reshape(h, w) < 0] = BACKGROUND_RGB
+            out[cam] = img
         return out
 
     def blank(self) -> dict[str, np.ndarray]:
