@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
-
 from pipeline import paths
 from pipeline.artifacts import wall_time_s, write_report
 from pipeline.config import TACTILE_VARIANTS
@@ -23,20 +21,11 @@ from pipeline.errors import ConfigError, exit_on_error
 from pipeline.eval.crosssim import SIMULATORS, run_crosssim, select_trials
 from pipeline.eval.hand_vla import contenders
 from pipeline.eval.hand_vla_plan import plan_trials
-from pipeline.eval.transfer import REFERENCE, summarise, tactile_comparisons
+from pipeline.eval.transfer import REFERENCE, reproduces, summarise, tactile_comparisons
 from pipeline.parallel import worker_count
 from pipeline.reports.crosssim import NOTE, difference_table, headline, plot, table
 from pipeline.sim.objects import load_catalog
 from stages._common import parse
-
-
-def reproduces(rows: list[dict[str, Any]], reference_rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """How many of this stage's MuJoCo runs give hand_vla_eval's outcome for the same (policy, trial)."""
-    key = lambda r: (r["policy"], r["protocol"], r["split"], r["trial"])  # noqa: E731
-    theirs = {key(r): bool(r["success"]) for r in reference_rows}
-    ours = [r for r in rows if r["simulator"] == REFERENCE and key(r) in theirs]
-    same = sum(bool(r["success"]) == theirs[key(r)] for r in ours)
-    return {"compared": len(ours), "same_outcome": same, "differ": [list(key(r)) for r in ours if bool(r["success"]) != theirs[key(r)]]}
 
 
 def main() -> None:

@@ -29,7 +29,8 @@ class MuJoCoMirrorRig:
         self.world = world
         m = build_spec(layout, sim.timestep, (sim.image_height, sim.image_width)).compile()
         self.model, self.data = m, mujoco.MjData(m)
-        self._joints = {name: m.joint(name).qposadr[0] for name in world.joints if name in _hinges(m)}
+        hinges = _hinges(m)
+        self._joints = {name: m.joint(name).qposadr[0] for name in world.joints if name in hinges}
         self._objects = [m.joint(f"{object_body_name(k)}_joint").qposadr[0] for k in range(len(world.objects))]
         self._free = m.joint(HAND_FREE_JOINT).qposadr[0] if layout.mode == "handheld" else None
         self._rig = CameraRig(m, sim.cameras, sim.image_height, sim.image_width, sim.shadows)

@@ -42,22 +42,37 @@ def paired_by_object(rows: Sequence[Mapping[str, Any]], policy: str, reference: 
     return out
 
 
+def _check_bootstrap(samples: int, level: float) -> None:
+    if samples < 1 or not 0 < level < 1:
+        raise ValueError(f"need samples >= 1 and 0 < level < 1, got samples={samples}, level={level}")
+
+
+def _success_counts(by_object: Mapping[str, Sequence[tuple[bool, bool]]], names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Per object, in `names` order: successes in the reference simulator and in the other."""
+    ref = np.array([sum(a for a, _ in by_object[n]) for n in names], dtype=float)
+    oth = np.array([sum(b for _, b in by_object[n]) for n in names], dtype=float)
+    return ref, oth
+
+
+def _resampled_ratios(ref: np.ndarray, oth: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Other / reference successes of each resample (a row of object indices); NaN where the reference has none."""
+    ref_b, oth_b = ref[idx].sum(axis=1), oth[idx].sum(axis=1)
+    return np.divide(oth_b, ref_b, out=np.full(len(idx), np.nan), where=ref_b > 0)
+
+
 def transfer_ratio(by_object: Mapping[str, Sequence[tuple[bool, bool]]], r: np.random.Generator, samples: int = BOOTSTRAP_SAMPLES,
                    level: float = 0.95) -> dict[str, Any]:  # fmt: skip
     """Other / reference success rate, and its percentile bootstrap interval over objects (objects drawn
     with replacement, each with all its trials). Undefined (None) where the reference has no success; the
     interval is over the resamples where it has some, and `undefined_resamples` counts the others."""
-    if samples < 1 or not 0 < level < 1:
-        raise ValueError(f"need samples >= 1 and 0 < level < 1, got samples={samples}, level={level}")
-    ref = np.array([sum(a for a, _ in v) for v in by_object.values()], dtype=float)
-    oth = np.array([sum(b for _, b in v) for v in by_object.values()], dtype=float)
+    _check_bootstrap(samples, level)
+    ref, oth = _success_counts(by_object, list(by_object))
     ratio = float(oth.sum() / ref.sum()) if ref.sum() > 0 else None
-    idx = r.integers(0, len(ref), size=(samples, len(ref)))
-    ref_b, oth_b = ref[idx].sum(axis=1), oth[idx].sum(axis=1)
-    ok = ref_b > 0
+    ratios = _resampled_ratios(ref, oth, r.integers(0, len(ref), size=(samples, len(ref))))
+    ok = np.isfinite(ratios)
     lo = hi = None
     if ok.any():
-        lo, hi = np.quantile(oth_b[ok] / ref_b[ok], [(1 - level) / 2, (1 + level) / 2])
+        lo, hi = np.quantile(ratios[ok], [(1 - level) / 2, (1 + level) / 2])
         lo, hi = round(float(lo), 4), round(float(hi), 4)
     return {"ratio": None if ratio is None else round(ratio, 4), "ci_low": lo, "ci_high": hi, "level": level,
             "bootstrap_samples": samples, "undefined_resamples": int((~ok).sum()), "objects": len(ref)}  # fmt: skip
@@ -67,18 +82,15 @@ def ratio_difference(a: Mapping[str, Sequence[tuple[bool, bool]]], b: Mapping[st
                      samples: int = BOOTSTRAP_SAMPLES, level: float = 0.95) -> dict[str, Any]:  # fmt: skip
     """Policy b's transfer ratio minus policy a's on the same objects, with a paired percentile bootstrap
     (one draw of objects serves both ratios). Resamples where either reference has no success are left out."""
+    _check_bootstrap(samples, level)
     if sorted(a) != sorted(b):
         raise ValueError(f"the two policies ran on different objects: {sorted(set(a) ^ set(b))[:5]}")
     names = sorted(a)
-    counts = [np.array([[sum(x for x, _ in d[n]), sum(y for _, y in d[n])] for n in names], dtype=float) for d in (a, b)]
+    counts = [_success_counts(d, names) for d in (a, b)]
     idx = r.integers(0, len(names), size=(samples, len(names)))
-    ratios = []
-    for c in counts:
-        ref, oth = c[:, 0][idx].sum(axis=1), c[:, 1][idx].sum(axis=1)
-        ratios.append(np.divide(oth, ref, out=np.full(samples, np.nan), where=ref > 0))
-    diff = ratios[1] - ratios[0]
+    diff = _resampled_ratios(*counts[1], idx) - _resampled_ratios(*counts[0], idx)
     ok = np.isfinite(diff)
-    point = [c[:, 1].sum() / c[:, 0].sum() if c[:, 0].sum() > 0 else np.nan for c in counts]
+    point = [oth.sum() / ref.sum() if ref.sum() > 0 else np.nan for ref, oth in counts]
     lo, hi = np.quantile(diff[ok], [(1 - level) / 2, (1 + level) / 2]) if ok.any() else (np.nan, np.nan)
     rnd = lambda v: None if not np.isfinite(v) else round(float(v), 4)  # noqa: E731
     return {"difference": rnd(point[1] - point[0]), "ci_low": rnd(lo), "ci_high": rnd(hi), "level": level,
@@ -123,3 +135,13 @@ def summarise(rows: Sequence[Mapping[str, Any]], seed: int, samples: int = BOOTS
             }  # fmt: skip
         out[policy] = entry
     return out
+
+
+def reproduces(rows: Sequence[Mapping[str, Any]], reference_rows: Sequence[Mapping[str, Any]], simulator: str = REFERENCE) -> dict[str, Any]:
+    """How many of the `simulator` runs in `rows` give the outcome `reference_rows` (another evaluation's
+    rows, e.g. hand_vla_eval's) record for the same (policy, protocol, split, trial)."""
+    key = lambda r: (r["policy"], r["protocol"], r["split"], r["trial"])  # noqa: E731
+    theirs = {key(r): bool(r["success"]) for r in reference_rows}
+    ours = [r for r in rows if r["simulator"] == simulator and key(r) in theirs]
+    differ = [list(key(r)) for r in ours if bool(r["success"]) != theirs[key(r)]]
+    return {"compared": len(ours), "same_outcome": len(ours) - len(differ), "differ": differ}

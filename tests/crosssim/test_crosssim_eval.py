@@ -15,7 +15,7 @@ from pipeline.eval import hand_grasp, hand_vla
 from pipeline.eval.crosssim import run_crosssim, select_trials, simulators_for
 from pipeline.eval.hand_vla import HandContender
 from pipeline.eval.hand_vla_plan import plan_trials
-from pipeline.eval.transfer import paired_by_object, ratio_difference, summarise, tactile_comparisons, transfer_ratio
+from pipeline.eval.transfer import paired_by_object, ratio_difference, reproduces, summarise, tactile_comparisons, transfer_ratio
 from pipeline.reports.crosssim import difference_table, headline, table
 from pipeline.rollout.hand_demo import run_hand_demo, run_handheld_grasp
 from pipeline.seeding import rng
@@ -203,3 +203,9 @@ def test_lstm_runs_in_both_simulators(catalog, tmp_path):
     rows = run_crosssim(SimConfig(), path, demos, cfg, trials, [lstm], workers=1, staging=tmp_path / "staging")
     assert [(r["simulator"], r["policy"]) for r in rows] == [("mujoco", "lstm"), ("pybullet", "lstm")]
     assert all(isinstance(r["success"], bool) and np.isfinite(r["lift_m"]) for r in rows)
+
+
+def test_reproduces_counts_same_outcomes_per_trial():
+    ref = [{"policy": "p", "protocol": "clutter", "split": "s", "trial": k, "success": k % 2 == 0} for k in range(4)]
+    rows = [dict(r, simulator="mujoco") for r in ref[:3]] + [dict(ref[3], simulator="mujoco", success=True), dict(ref[0], simulator="pybullet", success=False)]
+    assert reproduces(rows, ref) == {"compared": 4, "same_outcome": 3, "differ": [["p", "clutter", "s", 3]]}
