@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+
 from pipeline import paths
 from pipeline.artifacts import wall_time_s, write_report
 from pipeline.config import TACTILE_VARIANTS
