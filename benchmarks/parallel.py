@@ -10,13 +10,11 @@
 
 from __future__ import annotations
 
-import platform
 import time
-from datetime import datetime, timezone
 from functools import partial
 
 import pipeline  # noqa: F401, I001  (sets MUJOCO_GL before mujoco is first imported)
-from benchmarks.probe import machine_probe_us
+from benchmarks.probe import machine_info, machine_probe_us
 from pipeline.artifacts import wall_time_s, write_report
 from pipeline.config import ParallelConfig
 from pipeline.errors import exit_on_error
@@ -78,8 +76,7 @@ def main() -> None:
         "notes": "hand_demos episodes (handheld grasps, tactile on, no rendering); 1 worker runs in the stage's "
         "process, 2 local workers are spawned processes, Dask is a LocalCluster of 2 single-threaded workers; "
         "overhead = wall time per no-op task on 2 workers after a warm-up",
-        "machine": {"python": platform.python_version(), "probe_us": probe, "probe_us_after": machine_probe_us(),
-                    "when": datetime.now(timezone.utc).isoformat(timespec="seconds")},  # fmt: skip
+        "machine": machine_info(probe),
     }
     report["wall_time_s"] = wall_time_s()
     write_report(report, BENCH_PARALLEL.report, BENCH_PARALLEL.metrics, HEADLINE)

@@ -15,10 +15,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import tempfile
 import time
-from datetime import datetime, timezone
 
 if not os.environ.get("PREFECT_API_URL"):  # a private ephemeral server, as the flow tests use
     os.environ.setdefault("PREFECT_HOME", tempfile.mkdtemp(prefix="dexcopilot-prefect-bench-"))
@@ -29,7 +27,7 @@ os.environ.setdefault("PREFECT_LOGGING_LEVEL", "WARNING")
 
 import pipeline  # noqa: F401, E402, I001  (sets MUJOCO_GL before mujoco is first imported)
 from benchmarks.parallel import DASK, LOCAL, _noop, _overhead  # noqa: E402
-from benchmarks.probe import machine_probe_us  # noqa: E402
+from benchmarks.probe import machine_info, machine_probe_us  # noqa: E402
 from pipeline.artifacts import wall_time_s, write_json  # noqa: E402
 from pipeline.config import ParallelConfig  # noqa: E402
 from pipeline.errors import ConfigError, exit_on_error  # noqa: E402
@@ -101,8 +99,7 @@ def main(argv: list[str] | None = None) -> None:
         "notes": "wall time per no-op task after a warm-up round in the same flow; Prefect tasks are submitted with "
         "task.map and their results gathered in order; 'without Prefect' is pipeline.parallel's map_ordered on "
         "the same backends (as benchmarks/parallel.py). A closed-loop trial takes seconds, so both are small beside it.",
-        "machine": {"python": platform.python_version(), "probe_us": probe, "probe_us_after": machine_probe_us(),
-                    "when": datetime.now(timezone.utc).isoformat(timespec="seconds")},  # fmt: skip
+        "machine": machine_info(probe),
     }
     report["wall_time_s"] = wall_time_s()
     write_json(REPORT, report)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import platform
 import statistics
 import time
+from datetime import datetime, timezone
 
 
 def machine_probe_us() -> float:
@@ -19,3 +21,9 @@ def machine_probe_us() -> float:
             a @ a
         runs.append((time.perf_counter() - t0) / 20000 * 1e6)
     return round(statistics.median(runs), 3)
+
+
+def machine_info(probe_us: float) -> dict:
+    """A report's `machine` entry: Python, the probe taken before the measurements and one taken now, the time."""
+    return {"python": platform.python_version(), "probe_us": probe_us, "probe_us_after": machine_probe_us(),
+            "when": datetime.now(timezone.utc).isoformat(timespec="seconds")}  # fmt: skip

@@ -20,11 +20,9 @@ import argparse
 import base64
 import io
 import json
-import platform
 import tempfile
 import time
 from collections.abc import Sequence
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +31,7 @@ from mcap.writer import CompressionType, Writer
 from PIL import Image
 
 import pipeline  # noqa: F401, I001  (sets MUJOCO_GL before mujoco is first imported)
-from benchmarks.probe import machine_probe_us
+from benchmarks.probe import machine_info, machine_probe_us
 from pipeline.artifacts import wall_time_s, write_report
 from pipeline.data.mcap_convert import session_frames
 from pipeline.data.recording import arm_hand_schema_for
@@ -399,8 +397,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         "tensors) with that camera codec. channel bytes: the channel's payloads zstd-compressed on their own plus its "
         "16-byte message index entries; container: the rest of the file. PSNR: RGB, each decoded frame against the "
         "lossless PNG log's (the render). Timings: this machine, the session loop running in this one process.",
-        "machine": {"python": platform.python_version(), "probe_us": probe, "probe_us_after": machine_probe_us(),
-                    "when": datetime.now(timezone.utc).isoformat(timespec="seconds")},  # fmt: skip
+        "machine": machine_info(probe),
     }  # fmt: skip
     report["wall_time_s"] = wall_time_s()
     write_report(report, BENCH.report, BENCH.metrics, HEADLINE)
