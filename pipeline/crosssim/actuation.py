@@ -18,7 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 import pybullet as pb
 
-from pipeline.crosssim.weld import WELD_DAMPING_RATIO, weld_stiffness
+from pipeline.crosssim.weld import WELD_DAMPING_RATIO, WeldReference, quat_conj, rotation_vector, weld_stiffness
 from pipeline.crosssim.world import GRAVITY, BulletWorld, to_wxyz
 from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.hand import PREFIX
@@ -108,6 +108,13 @@ class SoftWeld:
     W = S e - D v with S = (I + dt (B + dt K) M^-1)^-1 K; K is chosen so that S, the static
     stiffness, is MuJoCo's, capped at MAX_STEP_STIFFNESS x M / dt^2: the palm normal (MuJoCo: 1.5e6
     N/m) is held at ~8e4 N/m (0.25 mm at 20 N), rotation at 60-125 N m/rad (MuJoCo: ~414).
+
+    The spring pulls towards `reference` (weld.WeldReference), not towards `target` itself: MuJoCo's
+    hand approaches a target that jumps at the control rate along the weld's reference acceleration,
+    critically damped over a few milliseconds, where a spring this stiff jumps there in one physics
+    step and rings (3.9x MuJoCo's peak acceleration, 1.3 mm past the target on a 4 mm step); that
+    shaking slid cans 2-3 cm out of grips during the scripted lift. Damping acts on the velocity
+    relative to the reference's.
     """
 
     MAX_STEP_STIFFNESS = 0.8  # of M / dt^2: the stiffest static spring one backward-Euler step carries
@@ -137,20 +144,21 @@ class SoftWeld:
         gain = np.linalg.inv(np.eye(6) + dt * (B + dt * K) @ Minv)
         self.S, self.D = gain @ K, gain @ (B + dt * K)
         self.static_stiffness = want  # N/m, N m/rad along hand x, y, z (force, torque)
+        self.reference = WeldReference(hand, self.target, dt)  # what the spring pulls towards
 
     def apply(self) -> None:
         w, c = self.world, self.world.client
+        self.reference.step(self.target)
+        ref = self.reference
         com = c.getBasePositionAndOrientation(w.robot)[0]
         quat = w.base_frame(w.robot)[1]
         R = matrix_from_quat(quat)
         lin, ang = (np.array(v) for v in c.getBaseVelocity(w.robot))  # of the COM
-        goal = self.target[:3] + matrix_from_quat(self.target[3:]) @ self.com_in_hand  # where the COM belongs
-        err = quat_mul(self.target[3:], quat * np.array([1.0, -1.0, -1.0, -1.0]))
-        if err[0] < 0:
-            err = -err
-        n = float(np.linalg.norm(err[1:]))
-        rot = err[1:] / n * 2.0 * np.arctan2(n, err[0]) if n > 1e-12 else np.zeros(3)
+        arm = matrix_from_quat(ref.quat) @ self.com_in_hand
+        goal = ref.pos + arm  # where the COM belongs
+        goal_vel = ref.vel + np.cross(ref.omega, arm)
+        rot = rotation_vector(quat_mul(ref.quat, quat_conj(quat)))
         e = np.concatenate([R.T @ (goal - np.array(com)), R.T @ rot])
-        wrench = self.S @ e - self.D @ np.concatenate([R.T @ lin, R.T @ ang])  # hand frame: force, torque at the COM
+        wrench = self.S @ e - self.D @ np.concatenate([R.T @ (lin - goal_vel), R.T @ (ang - ref.omega)])  # hand frame, at the COM
         c.applyExternalForce(w.robot, -1, (R @ wrench[:3]).tolist(), com, pb.WORLD_FRAME)
         c.applyExternalTorque(w.robot, -1, (R @ wrench[3:]).tolist(), pb.WORLD_FRAME)

@@ -35,9 +35,9 @@ class BulletDexEnv(DexEnv):
     # PyBullet physics steps per MuJoCo physics step (sim.timestep). At MuJoCo's 1/480 s the
     # operator's weld holds the hand's rotation at only 60-125 N m/rad (SoftWeld's stability cap grows
     # as 1/dt^2) against MuJoCo's 414: a thumb pressed on the table tilts the hand 11 degrees where
-    # MuJoCo's tilts 1.5. At 3 (1/1440 s) the weld has MuJoCo's stiffness about every axis, but the
-    # scripted-grasp agreement fell from 79 % to 42 %: something else in the twin depends on the step
-    # (not traced, docs/crosssim.md), so the twin steps at MuJoCo's rate.
+    # MuJoCo's tilts 1.5. A finer step would fix that, at 3x the cost of every Bullet run; with the
+    # weld's reference tracking it no longer breaks grasps (12/14 cylinders held as in MuJoCo at 3, 14/14
+    # at 1; before it, 1/14 at 3: the stiffer spring jumped to each new target), so it stays at 1.
     PHYSICS_REFINEMENT = 1
 
     def __init__(self, sim: SimConfig, catalog: Catalog, options: EnvOptions = EnvOptions()) -> None:

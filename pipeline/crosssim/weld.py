@@ -15,12 +15,79 @@ import mujoco
 import numpy as np
 
 from pipeline.sim.hand import BASE_BODY
+from pipeline.sim.physics import quat_mul
 from pipeline.sim.world import WorldLayout, build_spec
 
 PROBE_FORCE_N, PROBE_TORQUE_NM = 20.0, 0.5
 PROBE_STEPS = 960  # 2 s at 480 Hz: the offset has settled
 WELD_DAMPING_RATIO = 0.15  # MuJoCo's weld overshoots a force step by ~60 %: lightly damped
 IDENTITY_POSE = (0.05, 0.0, 0.3, 1.0, 0.0, 0.0, 0.0)  # hand axes = world axes
+
+
+@functools.cache
+def weld_solver(hand: str) -> tuple[np.ndarray, np.ndarray]:
+    """(solref (2,), solimp (5,)) of MuJoCo's handheld weld, read from the compiled model."""
+    m = build_spec(WorldLayout(mode="handheld", hand=hand, hand_pose=IDENTITY_POSE), 1 / 480).compile()
+    weld = int(np.flatnonzero(m.eq_type == mujoco.mjtEq.mjEQ_WELD)[0])
+    return m.eq_solref[weld].copy(), m.eq_solimp[weld].copy()
+
+
+def impedance(r: np.ndarray, solimp: np.ndarray) -> np.ndarray:
+    """MuJoCo's constraint impedance d(r) per row: dmin at r = 0 to dmax at |r| >= width, along a
+    power sigmoid with its midpoint at `mid` (solimp = dmin, dmax, width, mid, power)."""
+    dmin, dmax, width, mid, power = (float(v) for v in solimp)
+    x = np.clip(np.abs(r) / width, 0.0, 1.0)
+    y = np.where(x <= mid, x**power / mid ** (power - 1), 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1))
+    return dmin + y * (dmax - dmin)
+
+
+class WeldReference:
+    """Where MuJoCo's soft weld drives the hand when nothing pushes on it: each row's reference
+    acceleration a = -b v - k d(r) r (b = 2 / (dmax timeconst), k = 1 / (dmax timeconst dampratio)^2,
+    r the row's offset from the target), integrated implicitly. On the weld's stiff rows MuJoCo's hand
+    follows this reference (its regulariser is small beside the hand's inverse inertia), so a target
+    that jumps at the control rate is approached critically damped over ~5-10 ms; a spring as stiff
+    as MuJoCo's static stiffness would jump in one physics step and ring (docs/crosssim.md, the weld's
+    tracking). Position rows in world axes; rotation as a rotation vector.
+    """
+
+    def __init__(self, hand: str, target: np.ndarray, dt: float) -> None:
+        (timeconst, dampratio), self.solimp = weld_solver(hand)
+        dmax = float(self.solimp[1])
+        self.b, self.k, self.dt = 2.0 / (dmax * timeconst), 1.0 / (dmax * timeconst * dampratio) ** 2, dt
+        self.pos, self.quat = np.array(target[:3], dtype=float), np.array(target[3:], dtype=float)
+        self.vel, self.omega = np.zeros(3), np.zeros(3)
+
+    def step(self, target: np.ndarray) -> None:
+        """Advance one physics step towards `target` (7,: position, quaternion w-x-y-z)."""
+        self.vel = self._advance(self.vel, np.asarray(target[:3], dtype=float) - self.pos)
+        self.pos = self.pos + self.dt * self.vel
+        self.omega = self._advance(self.omega, rotation_vector(quat_mul(np.asarray(target[3:], dtype=float), quat_conj(self.quat))))
+        self.quat = quat_mul(quat_from_rotation_vector(self.dt * self.omega), self.quat)
+        self.quat /= np.linalg.norm(self.quat)
+
+    def _advance(self, v: np.ndarray, error: np.ndarray) -> np.ndarray:
+        """Backward Euler of a = -b v + k d (error) error, error = target - current."""
+        kd = self.k * impedance(error, self.solimp)
+        return (v + self.dt * kd * error) / (1.0 + self.dt * self.b + self.dt**2 * kd)
+
+
+def quat_conj(q: np.ndarray) -> np.ndarray:
+    return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def rotation_vector(q: np.ndarray) -> np.ndarray:
+    """The rotation vector (axis x angle, rad) of a unit quaternion w-x-y-z, the short way round."""
+    q = -q if q[0] < 0 else q
+    n = float(np.linalg.norm(q[1:]))
+    return q[1:] / n * 2.0 * np.arctan2(n, q[0]) if n > 1e-12 else np.zeros(3)
+
+
+def quat_from_rotation_vector(v: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(v))
+    if angle < 1e-12:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * v / angle])
 
 
 @functools.cache
