@@ -30,7 +30,7 @@ from pipeline import paths
 from pipeline.artifacts import write_json
 from pipeline.config import Params
 from pipeline.errors import ConfigError, exit_on_error
-from pipeline.eval.hand_vla import HandContender, _trial, contenders
+from pipeline.eval.hand_vla import HandContender, contenders, run_trial
 from pipeline.eval.hand_vla_plan import PROTOCOLS, GraspTrial, plan_trials
 from pipeline.flows.runners import in_worker, task_runner
 from pipeline.params import load_params
@@ -44,7 +44,7 @@ DEFAULT_OUT = Path("reports/flows/evaluate")
 @task(name="grasp-trial", cache_policy=NO_CACHE, retries=1)
 def grasp_trial(job: tuple, threads: int = 1) -> dict[str, Any]:
     """One (trial, contender) of the plan: the stage's trial function, in a worker."""
-    return in_worker(_trial, job, threads=threads)
+    return in_worker(run_trial, *job, threads=threads)
 
 
 def select(params: Params, policies: Sequence[str], checkpoints: Mapping[str, str]) -> list[HandContender]:

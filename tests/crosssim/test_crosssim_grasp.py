@@ -40,6 +40,22 @@ def test_scripted_grasp_holds_in_both_simulators(catalog, family: str) -> None:
     assert bt.lift_m == pytest.approx(mj.lift_m, abs=0.02)
 
 
+def test_a_can_stays_in_the_grip_through_the_lift(catalog) -> None:
+    """The purple soda can slid 3 cm out of Bullet's grip during the lift (lift 6.6 cm against
+    MuJoCo's 9.5) while the operator's weld jumped to each 30 Hz target (docs/crosssim.md, the
+    weld's tracking); it is lifted as far as in MuJoCo now."""
+    lifts = {}
+    for cls in (DexEnv, BulletDexEnv):
+        env = cls(SimConfig(), catalog, EnvOptions(max_time_s=60.0))
+        try:
+            r = scripted_grasp(env, "purple soda can", CFG, seed=0)
+        finally:
+            env.close()
+        assert r.held, (cls.__name__, r)
+        lifts[cls.__name__] = r.lift_m
+    assert lifts["BulletDexEnv"] == pytest.approx(lifts["DexEnv"], abs=0.01), lifts
+
+
 @pytest.mark.parametrize("family", ["sphere", "box"])
 def test_held_weight_is_carried_by_hand_contacts(catalog, family: str) -> None:
     """The held object is at rest, so the hand's contact forces on it (normal and friction) balance its
