@@ -18,9 +18,9 @@ from pathlib import Path
 from pipeline import paths
 from pipeline.artifacts import wall_time_s, write_report
 from pipeline.config import TACTILE_VARIANTS
-from pipeline.errors import ConfigError, exit_on_error
+from pipeline.errors import exit_on_error
 from pipeline.eval.crosssim import SIMULATORS, run_crosssim, select_trials
-from pipeline.eval.hand_vla import contenders
+from pipeline.eval.hand_vla import named_contenders
 from pipeline.eval.hand_vla_plan import plan_trials
 from pipeline.eval.transfer import REFERENCE, reproduces, summarise, tactile_comparisons
 from pipeline.parallel import worker_count
@@ -32,13 +32,9 @@ from stages._common import parse
 def main() -> None:
     _, params = parse(__doc__)
     cfg = params.crosssim_eval
-    field = {c.name: c for c in contenders(params.hand_vla.variants)}
-    unknown = [p for p in cfg.policies if p not in field]
-    if unknown:
-        raise ConfigError(f"params.yaml: crosssim_eval.policies: {unknown} are not hand_vla_eval's contenders {sorted(field)}")
+    chosen = named_contenders(params.hand_vla.variants, cfg.policies, "params.yaml: crosssim_eval.policies")
     plan = plan_trials(params.hand_vla_eval, load_catalog(paths.CATALOG), params.seed, params.hand_demos.ranges("operator"))
     trials = select_trials(plan["clutter"], dict(cfg.clutter_trials))
-    chosen = [field[p] for p in cfg.policies]
     rows = run_crosssim(params.sim, Path(paths.CATALOG), params.hand_demos, params.hand_vla_eval, trials, chosen,
                         worker_count(cfg.workers), paths.CROSSSIM_EVAL_STAGING)  # fmt: skip
     summary = summarise(rows, params.seed, cfg.bootstrap)

@@ -20,6 +20,7 @@ from pipeline.config import HandDemosConfig, HandVLAEvalConfig, SimConfig
 from pipeline.control.force_adaptive import sample_params as controller_params
 from pipeline.control.slots import HAND_POLICIES, make_hand_policy, policy_module
 from pipeline.data.schema import Source
+from pipeline.errors import ConfigError
 from pipeline.eval.hand_vla_plan import GraspTrial
 from pipeline.rollout.collect import file_digest, resumable_map
 from pipeline.rollout.hand_demo import ClosedLoop, grasp_task, run_handheld_grasp
@@ -61,6 +62,16 @@ def contenders(variants: tuple[str, ...]) -> list[HandContender]:
     ]
     return [*vlas, HandContender("lstm", options={"checkpoint": paths.LSTM_HAND_MODEL}, trigger=True),
             HandContender("force_adaptive", trigger=True, sampled_controller=True)]  # fmt: skip
+
+
+def named_contenders(variants: tuple[str, ...], names: list[str] | tuple[str, ...], source: str) -> list[HandContender]:
+    """The contenders called `names`, in that order; a ConfigError naming `source` (where the names
+    came from) for one that is not a contender."""
+    field = {c.name: c for c in contenders(variants)}
+    unknown = [n for n in names if n not in field]
+    if unknown:
+        raise ConfigError(f"{source}: {unknown} are not hand_vla_eval's contenders; known: {sorted(field)}")
+    return [field[n] for n in names]
 
 
 def run_trial(

@@ -30,7 +30,7 @@ from pipeline import paths
 from pipeline.artifacts import write_json
 from pipeline.config import Params
 from pipeline.errors import ConfigError, exit_on_error
-from pipeline.eval.hand_vla import HandContender, contenders, run_trial
+from pipeline.eval.hand_vla import HandContender, contenders, named_contenders, run_trial
 from pipeline.eval.hand_vla_plan import PROTOCOLS, GraspTrial, plan_trials
 from pipeline.flows.runners import in_worker, task_runner
 from pipeline.params import load_params
@@ -50,14 +50,10 @@ def grasp_trial(job: tuple, threads: int = 1) -> dict[str, Any]:
 def select(params: Params, policies: Sequence[str], checkpoints: Mapping[str, str]) -> list[HandContender]:
     """The stage's contenders named in `policies` (all of them when empty and no checkpoint is given),
     then a VLA per `checkpoints` label -> LeRobot pretrained_model/ folder (wrist camera, language)."""
-    field = {c.name: c for c in contenders(params.hand_vla.variants)}
-    unknown = [p for p in policies if p not in field]
-    if unknown:
-        raise ConfigError(f"policy {unknown}: not a hand_vla_eval contender; known: {sorted(field)}")
+    chosen = named_contenders(params.hand_vla.variants, policies, "--policy") if policies or checkpoints else contenders(params.hand_vla.variants)
     missing = {label: path for label, path in checkpoints.items() if not Path(path, "config.json").is_file()}
     if missing:
         raise ConfigError(f"checkpoint {missing}: no LeRobot pretrained_model (config.json) there")
-    chosen = [field[p] for p in policies] if policies or checkpoints else list(field.values())
     extra = [HandContender("lerobot", label=label, cameras=(WRIST_CAMERA,), language=True, options={"path": path})
              for label, path in checkpoints.items()]  # fmt: skip
     names = [c.name for c in chosen + extra]
