@@ -462,6 +462,7 @@ stages:
       - pipeline/data/derive.py
       - pipeline/data/episodes.py
       - pipeline/data/lerobot_writer.py
+      - pipeline/data/read.py
       - pipeline/data/schema.py
       - pipeline/data/validate.py
       - pipeline/errors.py
@@ -523,6 +524,7 @@ stages:
     do:
       cmd: python -m stages.hand_vla ${item}
       deps:
+        - pipeline/data/read.py
         - pipeline/policies/pretrain.py
         - pipeline/sim/ur3e_constants.py
         - data/hand_vla_features
@@ -841,6 +843,7 @@ stages:
   bench_policy:
     cmd: python -m benchmarks.policy
     deps:
+      - pipeline/data/read.py
       - pipeline/params.py
       - benchmarks/__init__.py
       - benchmarks/policy.py

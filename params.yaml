@@ -167,6 +167,7 @@ crosssim_eval:            # hand policies in MuJoCo and its PyBullet twin on han
   clutter_trials: [[hand_train, 60], [unseen, 30]]   # one per object: the plan's targets cycle over each split
   policies: [force_adaptive, lstm, vla_none, vla_force, vla_force_spatial]  # VLAs also run on Bullet physics + MuJoCo images
   bootstrap: 2000          # resamples of the objects for the transfer ratio's interval
+  mujoco_rerun: 3          # MuJoCo runs per policy made here; the rest are hand_vla_eval's rows, which these must reproduce
   workers: 0
 
 pi_uni_probe:             # early check: the arm-hand policy (enhance on, no tactile) from the base on teleop_demo's successes

@@ -529,11 +529,15 @@ class CrosssimEvalConfig:
     the first `clutter_trials` trials per split of hand_vla_eval's clutter plan (the same seeded scenes,
     operators and seeds). `policies`: names of hand_vla_eval's contenders (vla_<variant>, lstm,
     force_adaptive); one that reads the wrist camera also runs on Bullet's physics with MuJoCo's renderer.
-    `bootstrap`: resamples of the objects for the transfer ratio's interval."""
+    `bootstrap`: resamples of the objects for the transfer ratio's interval. `mujoco_rerun`: MuJoCo runs
+    per policy made here (its first trials); the others are hand_vla_eval's rows of the same trials
+    (the same trial code), which the re-run ones must reproduce exactly (at least 1; the trial count
+    re-runs every one)."""
 
     clutter_trials: tuple[tuple[str, int], ...] = (("hand_train", 60), ("unseen", 30))
     policies: tuple[str, ...] = ("force_adaptive", "lstm", "vla_none", "vla_force", "vla_force_spatial")
     bootstrap: int = 2000
+    mujoco_rerun: int = 3
     workers: int = 0
 
     def __post_init__(self) -> None:
@@ -542,6 +546,7 @@ class CrosssimEvalConfig:
         _check(len(self.policies) >= 1 and len(set(self.policies)) == len(self.policies), "crosssim_eval.policies",
                "must name at least one policy, each once", self.policies)  # fmt: skip
         _check(self.bootstrap >= 1, "crosssim_eval.bootstrap", "must be >= 1", self.bootstrap)
+        _check(self.mujoco_rerun >= 1, "crosssim_eval.mujoco_rerun", "must be >= 1 (the check that hand_vla_eval's rows reproduce)", self.mujoco_rerun)
 
 
 @dataclass(frozen=True)

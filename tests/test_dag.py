@@ -69,7 +69,7 @@ def test_dvc_repro_smoke_profile(tmp_path):
     assert set(cross["summary"]["vla_force_spatial"]["success"]) == {"mujoco", "pybullet", "pybullet_mujoco_images"}
     assert set(cross["summary"]["lstm"]["success"]) == {"mujoco", "pybullet"} and cross["summary"]["lstm"]["success"]["pybullet"]["trials"] == 2
     same = cross["mujoco_reproduces_hand_vla_eval"]
-    assert same["compared"] == 6 and same["same_outcome"] == 6, same  # the MuJoCo runs are hand_vla_eval's trials, reproduced
+    assert same["compared"] == 6 and same["identical"] == 6, same  # the MuJoCo runs are hand_vla_eval's trials, reproduced field for field
     assert (tmp_path / "reports/crosssim_eval/transfer.png").stat().st_size > 1000
     base = read("reports/base_data/report.json")
     assert set(base["embodiments"]) == {"handheld_xhand", "arm_xhand", "handheld_coupled6"} and base["attempts"] == 4

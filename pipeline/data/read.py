@@ -44,6 +44,17 @@ def damaged_files(root: Path) -> list[Path]:
     return bad
 
 
+def camera_keys(root: str | Path) -> list[str]:
+    """The camera features (video or image) of the LeRobot dataset at `root`, from meta/info.json in
+    feature order: what `LeRobotDatasetMetadata(...).camera_keys` gives, without loading the episodes'
+    metadata (~1-2 s in `datasets`)."""
+    info = Path(root) / "meta" / "info.json"
+    if not info.is_file():
+        raise DatasetError(f"{root}: no dataset here (no meta/info.json); run the stage that writes it (dvc repro)")
+    features = json.loads(info.read_text())["features"]
+    return [k for k, f in features.items() if f["dtype"] in ("video", "image")]
+
+
 def episode_rows(root: str | Path) -> list[dict[str, Any]]:
     """The per-episode metadata rows (source, success, params, events...) of a dexcopilot dataset."""
     return [json.loads(line) for line in (Path(root) / EPISODES_META).read_text().splitlines() if line.strip()]

@@ -19,8 +19,10 @@ from pipeline.codegraph import code_digest
 from pipeline.config import HandDemosConfig, HandVLAEvalConfig, SimConfig
 from pipeline.control.slots import HAND_POLICIES, policy_module
 from pipeline.crosssim.env import BulletDexEnv, BulletDexEnvMuJoCoImages
+from pipeline.errors import DatasetError
 from pipeline.eval.hand_vla import HandContender, checkpoint_files, run_trial
 from pipeline.eval.hand_vla_plan import GraspTrial
+from pipeline.eval.transfer import REFERENCE, reproduced, row_key
 from pipeline.rollout.collect import file_digest, resumable_map
 from pipeline.sim.env import DexEnv
 
@@ -54,15 +56,38 @@ def _job(job: tuple[str, SimConfig, str, HandDemosConfig, HandVLAEvalConfig, Han
 def run_crosssim(
     sim: SimConfig, catalog_path: str | Path, demos: HandDemosConfig, cfg: HandVLAEvalConfig, trials: Sequence[GraspTrial],
     contenders: Sequence[HandContender], workers: int, staging: str | Path,
+    reference: Sequence[Mapping[str, Any]] | None = None, rerun: int = 0,
 ) -> list[dict[str, Any]]:  # fmt: skip
     """Every (trial, contender, simulator of the contender), in `workers` processes: one row per run
     (`simulator` and hand_vla_eval's row). Finished runs are kept in `staging`, salted with the code and
-    the checkpoints: an interrupted evaluation resumes."""
+    the checkpoints: an interrupted evaluation resumes.
+
+    `reference`: hand_vla_eval's rows. Its MuJoCo runs are the same trial code on the same trials, so
+    only the first `rerun` trials per contender run in MuJoCo here and the others are read from it;
+    a re-run row that differs from its reference row in any field is a DatasetError (`reproduced`
+    gives the check). Without `reference`, every MuJoCo run is made here."""
     names = [c.name for c in contenders]
     if len(set(names)) != len(names):
         raise ValueError(f"contender names must be unique, got {names}")
-    jobs = [(s, sim, str(catalog_path), demos, cfg, c, t) for t in trials for c in contenders for s in simulators_for(c)]
+    theirs = {row_key(r): r for r in reference or ()}
+    jobs, read = [], {}
+    for t in trials:
+        for c in contenders:
+            for s in simulators_for(c):
+                key = (c.name, t.protocol, t.split, t.index)
+                if s == REFERENCE and reference is not None and t.index >= rerun and key in theirs:
+                    read[(s, *key)] = {"simulator": s} | dict(theirs[key])
+                else:
+                    jobs.append((s, sim, str(catalog_path), demos, cfg, c, t))
     modules = {__name__, "pipeline.eval.hand_vla", "pipeline.crosssim.env", *(policy_module(HAND_POLICIES, c.policy) for c in contenders)}
     checkpoints = [p for c in contenders for v in c.options.values() if isinstance(v, (str, Path)) for p in checkpoint_files(Path(v))]
     salt = code_digest(*sorted(modules)) + file_digest(*checkpoints)
-    return resumable_map(_job, jobs, workers, staging, "crosssim eval", salt)
+    made = resumable_map(_job, jobs, workers, staging, "crosssim eval", salt)
+    if reference is not None:
+        check = reproduced(made, reference)
+        if check["differ"]:
+            raise DatasetError(f"hand_vla_eval's rows do not reproduce here: {len(check['differ'])} of {check['compared']} re-run MuJoCo runs differ "
+                               f"(first: {check['differ'][0]}); re-run hand_vla_eval on this machine (dvc repro -f hand_vla_eval)")  # fmt: skip
+    out = {(r["simulator"], *row_key(r)): r for r in made} | read
+    return [out[(s, c.name, t.protocol, t.split, t.index)] for t in trials for c in contenders for s in simulators_for(c)]
+

@@ -137,11 +137,17 @@ def summarise(rows: Sequence[Mapping[str, Any]], seed: int, samples: int = BOOTS
     return out
 
 
-def reproduces(rows: Sequence[Mapping[str, Any]], reference_rows: Sequence[Mapping[str, Any]], simulator: str = REFERENCE) -> dict[str, Any]:
-    """How many of the `simulator` runs in `rows` give the outcome `reference_rows` (another evaluation's
-    rows, e.g. hand_vla_eval's) record for the same (policy, protocol, split, trial)."""
-    key = lambda r: (r["policy"], r["protocol"], r["split"], r["trial"])  # noqa: E731
-    theirs = {key(r): bool(r["success"]) for r in reference_rows}
-    ours = [r for r in rows if r["simulator"] == simulator and key(r) in theirs]
-    differ = [list(key(r)) for r in ours if bool(r["success"]) != theirs[key(r)]]
-    return {"compared": len(ours), "same_outcome": len(ours) - len(differ), "differ": differ}
+def row_key(row: Mapping[str, Any]) -> tuple[str, str, str, int]:
+    """A run's trial: (policy, protocol, split, trial index), as in hand_vla_eval's rows."""
+    return row["policy"], row["protocol"], row["split"], row["trial"]
+
+
+def reproduced(rows: Sequence[Mapping[str, Any]], reference_rows: Sequence[Mapping[str, Any]], simulator: str = REFERENCE) -> dict[str, Any]:
+    """How many of the `simulator` runs in `rows` equal, field for field, the row `reference_rows`
+    (another evaluation's, e.g. hand_vla_eval's) record for the same trial; `differ` names the others
+    and the fields that differ."""
+    theirs = {row_key(r): r for r in reference_rows}
+    ours = [r for r in rows if r["simulator"] == simulator and row_key(r) in theirs]
+    differ = [{"trial": list(row_key(r)), "fields": sorted(k for k, v in theirs[row_key(r)].items() if r.get(k) != v)} for r in ours]
+    differ = [d for d in differ if d["fields"]]
+    return {"compared": len(ours), "identical": len(ours) - len(differ), "differ": differ}

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from pipeline.data.read import camera_keys
 from pipeline.errors import DatasetError
 
 CACHE_FORMAT = 1
@@ -87,14 +88,12 @@ class FrameCache:
         progress: bool = True,
     ) -> FrameCache:
         """The cache of the LeRobot dataset at `root` for camera `keys` (default: all), building what is missing."""
-        from lerobot.datasets.dataset_metadata import LeRobotDatasetMetadata
-
         root = Path(root)
-        meta = LeRobotDatasetMetadata(f"local/{root.name}", root=root)
-        keys = list(meta.camera_keys if keys is None else keys)
+        cameras = camera_keys(root)
+        keys = list(cameras if keys is None else keys)
         for key in keys:
-            if key not in meta.camera_keys:
-                raise DatasetError(f"{root}: {key!r} is not a camera of this dataset (cameras: {meta.camera_keys})")
+            if key not in cameras:
+                raise DatasetError(f"{root}: {key!r} is not a camera of this dataset (cameras: {cameras})")
         fingerprint = dataset_fingerprint(root)
         folder = Path(cache_dir or default_cache_dir()) / f"{root.name}-{fingerprint[:16]}"
         folder.mkdir(parents=True, exist_ok=True)

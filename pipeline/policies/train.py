@@ -28,6 +28,7 @@ from safetensors.torch import load_model
 
 import pipeline.policies.dexvla  # noqa: F401  (registers the dexvla policy type)
 from pipeline.artifacts import read_curve, write_curve, write_json
+from pipeline.data.read import camera_keys
 from pipeline.data.schema import OBS_TACTILE_LATENT
 from pipeline.errors import ConfigError
 from pipeline.policies.dexvla.action_chunks import ActionChunkDataset, CachedChunkDataset
@@ -104,8 +105,7 @@ def data_path(
 ) -> DataPath:
     """Decide how `policy` reads the dataset at `root`, building the frame (and token) caches it needs."""
     keys = list(policy.config.input_features)
-    meta = LeRobotDatasetMetadata(f"local/{root.name}", root=root)
-    cameras = [k for k in keys if k in meta.camera_keys]
+    cameras = [k for k in keys if k in camera_keys(root)]
     if frame_cache is False or not cameras or not _chunked(policy.config):
         return DataPath("decode", keys, {}, {})
     t0 = time.perf_counter()

@@ -150,7 +150,9 @@ def run_handheld_grasp(
     try:
         row = catalog.row(objects[0])
         names = {"objects": list(objects)}
+        env.render_images = False  # the probe reset only places the scene: nothing reads its images
         obs, _ = env.reset(seed=derive_seed(seed, "scene"), options=names)
+        env.render_images = True
         pregrasp = top_down_pregrasp(env.hand, obs["object_pose"].astype(float), (row.size_x, row.size_y, row.size_z))
         if protocol is None:
             operator = HandheldOperator(operator_params, pregrasp, rng(seed, "operator"), env.dt)

@@ -7,9 +7,17 @@ import numpy as np
 
 from pipeline.errors import UnknownNameError
 
+SCENE_GEOMS = 1000  # the renderer's scene buffer, at least (MuJoCo's default 10,000 costs ~60 ms to allocate per renderer)
+
 
 class CameraRig:
-    """One renderer shared by the named cameras; images (H, W, 3) uint8."""
+    """One renderer shared by the named cameras; images (H, W, 3) uint8.
+
+    The renderer (a GL context, the model's textures, a scene buffer: ~0.1 s) is made on the first
+    `render`, so a scene that is built and never looked at (a rollout's probe reset, an episode whose
+    policy reads no image) costs nothing. The scene buffer holds every model geom with room to spare
+    (decorations are off): the images equal those of MuJoCo's default 10,000-geom buffer.
+    """
 
     def __init__(self, model: mujoco.MjModel, cameras: tuple[str, ...], height: int, width: int, shadows: bool = False) -> None:
         known = [model.camera(i).name for i in range(model.ncam)]
@@ -18,11 +26,18 @@ class CameraRig:
                 raise UnknownNameError("camera", cam, known)
         self.cameras = cameras
         self.shape = (height, width, 3)
-        self._renderer = mujoco.Renderer(model, height, width)
-        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
-        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        self._model, self._shadows = model, shadows
+        self._renderer: mujoco.Renderer | None = None
+
+    def _make_renderer(self) -> mujoco.Renderer:
+        renderer = mujoco.Renderer(self._model, *self.shape[:2], max_geom=max(SCENE_GEOMS, 2 * self._model.ngeom))
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(self._shadows)
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        return renderer
 
     def render(self, data: mujoco.MjData) -> dict[str, np.ndarray]:
+        if self._renderer is None:
+            self._renderer = self._make_renderer()
         out = {}
         for cam in self.cameras:
             self._renderer.update_scene(data, camera=cam)

@@ -11,11 +11,12 @@ import pytest
 
 from pipeline.config import HandDemosConfig, HandVLAEvalConfig, ObjectsConfig, SimConfig, replace
 from pipeline.crosssim.env import BulletDexEnv, BulletDexEnvMuJoCoImages
+from pipeline.errors import DatasetError
 from pipeline.eval import hand_grasp, hand_vla
 from pipeline.eval.crosssim import run_crosssim, select_trials, simulators_for
 from pipeline.eval.hand_vla import HandContender
 from pipeline.eval.hand_vla_plan import plan_trials
-from pipeline.eval.transfer import paired_by_object, ratio_difference, reproduces, summarise, tactile_comparisons, transfer_ratio
+from pipeline.eval.transfer import paired_by_object, ratio_difference, reproduced, summarise, tactile_comparisons, transfer_ratio
 from pipeline.reports.crosssim import difference_table, headline, table
 from pipeline.rollout.hand_demo import run_hand_demo, run_handheld_grasp
 from pipeline.seeding import rng
@@ -185,6 +186,27 @@ def test_clutter_trials_in_each_simulator_resume(catalog, tmp_path):
         run_crosssim(SimConfig(), path, demos, cfg, trials, [fa, fa], workers=1, staging=tmp_path / "other")
 
 
+def test_mujoco_runs_are_read_from_hand_vla_eval_but_for_the_rerun_ones(catalog, tmp_path):
+    """With hand_vla_eval's rows, only the first `rerun` trials of a split run in MuJoCo; they must equal
+    their reference rows field for field, and the others are the reference's."""
+    path = tmp_path / "catalog.parquet"
+    save_catalog(make_catalog(ObjectsConfig(), seed=0), path)
+    cfg, demos = HandVLAEvalConfig(clutter_trials=(("hand_train", 2),), clutter_objects=(3, 3)), HandDemosConfig()
+    trials = select_trials(plan_trials(cfg, catalog, 0, demos.ranges("operator"))["clutter"], {"hand_train": 2})
+    fa = HandContender("force_adaptive", trigger=True, sampled_controller=True)
+    reference = [hand_vla.run_trial(SimConfig(), str(path), demos, cfg, fa, t) for t in trials]  # hand_vla_eval's rows
+    run = lambda ref: run_crosssim(SimConfig(), path, demos, cfg, trials, [fa], 1, tmp_path / "staging", ref, rerun=1)  # noqa: E731
+    rows = run(reference)
+    assert [(r["simulator"], r["trial"]) for r in rows] == [("mujoco", 0), ("pybullet", 0), ("mujoco", 1), ("pybullet", 1)]
+    assert [{k: v for k, v in r.items() if k != "simulator"} for r in rows if r["simulator"] == "mujoco"] == reference
+    assert reproduced(rows, reference) == {"compared": 2, "identical": 2, "differ": []}
+    told = [dict(reference[0]), dict(reference[1], lift_m=9.0)]
+    assert run(told)[2]["lift_m"] == 9.0  # trial 1 is not re-run: read from the reference as it is
+    told[0]["hold_force_n"] += 1.0
+    with pytest.raises(DatasetError, match=r"1 of 1 re-run MuJoCo runs differ .*'fields': \['hold_force_n'\]"):
+        run(told)
+
+
 def test_lstm_runs_in_both_simulators(catalog, tmp_path):
     """The LSTM hand policy (an untrained small one, saved and loaded as the stage's is) through the same trial code."""
     from pipeline.policies.hand_data import HandDims
@@ -205,7 +227,9 @@ def test_lstm_runs_in_both_simulators(catalog, tmp_path):
     assert all(isinstance(r["success"], bool) and np.isfinite(r["lift_m"]) for r in rows)
 
 
-def test_reproduces_counts_same_outcomes_per_trial():
-    ref = [{"policy": "p", "protocol": "clutter", "split": "s", "trial": k, "success": k % 2 == 0} for k in range(4)]
-    rows = [dict(r, simulator="mujoco") for r in ref[:3]] + [dict(ref[3], simulator="mujoco", success=True), dict(ref[0], simulator="pybullet", success=False)]
-    assert reproduces(rows, ref) == {"compared": 4, "same_outcome": 3, "differ": [["p", "clutter", "s", 3]]}
+def test_reproduced_compares_every_field_per_trial():
+    ref = [{"policy": "p", "protocol": "clutter", "split": "s", "trial": k, "success": k % 2 == 0, "lift_m": 0.1} for k in range(4)]
+    rows = [dict(r, simulator="mujoco") for r in ref[:2]] + [dict(ref[2], simulator="mujoco", lift_m=0.2), dict(ref[3], simulator="mujoco", success=True),
+                                                             dict(ref[0], simulator="pybullet", success=False)]  # fmt: skip
+    assert reproduced(rows, ref) == {"compared": 4, "identical": 2, "differ": [{"trial": ["p", "clutter", "s", 2], "fields": ["lift_m"]},
+                                                                              {"trial": ["p", "clutter", "s", 3], "fields": ["success"]}]}  # fmt: skip

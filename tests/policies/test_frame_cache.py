@@ -12,6 +12,8 @@ from dexvla_helpers import policy_features, random_batch
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 from safetensors.torch import load_file
 
+from pipeline.data.read import camera_keys
+from pipeline.errors import DatasetError
 from pipeline.policies import frame_cache
 from pipeline.policies.dexvla import DexVLAPolicy, synthetic
 from pipeline.policies.dexvla.action_chunks import ActionChunkDataset, CachedChunkDataset
@@ -49,6 +51,14 @@ def test_frames_are_decoded_once_and_then_reused(video_dataset, count_decodes, t
     second = FrameCache.open(video_dataset.root, cache_dir=tmp_path, progress=False)
     assert len(count_decodes) == 2 and second.decoded == 0 and second.folder == first.folder
     assert second.frames(CAMERAS[0]).shape == (36, 24, 32, 3)
+
+
+def test_camera_keys_read_from_info_equal_lerobots(video_dataset, tmp_path) -> None:
+    assert camera_keys(video_dataset.root) == video_dataset.meta.camera_keys == list(CAMERAS)
+    with pytest.raises(DatasetError, match="no meta/info.json"):
+        camera_keys(tmp_path)
+    with pytest.raises(DatasetError, match="'observation.images.top' is not a camera"):
+        FrameCache.open(video_dataset.root, ["observation.images.top"], cache_dir=tmp_path, progress=False)
 
 
 def test_cached_samples_equal_lerobots_decoded_ones(video_dataset, tiny, tmp_path, monkeypatch) -> None:

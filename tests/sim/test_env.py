@@ -1,5 +1,6 @@
 """Env smoke tests per mode and scene, determinism, occlusion, success signals, clear errors."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -60,6 +61,26 @@ def test_cameras_and_occlusion(catalog):
     hand = {"hand": obs["hand_target"]}
     occluded = [env.step(hand)[0]["image_scene_left"].any() for _ in range(8)]
     assert occluded[:2] == [True, True] and not any(occluded[3:5]) and occluded[-1]
+    env.close()
+
+
+@pytest.mark.parametrize("mode,scene", [("handheld", "clutter"), ("arm", "pick_place")])
+def test_camera_rig_draws_what_mujocos_default_renderer_draws(catalog, mode, scene):
+    """The rig's renderer is made on the first render, with a smaller scene buffer: the same pixels."""
+    sim = replace(SimConfig(), render=True)
+    env = DexEnv(sim, catalog, EnvOptions(mode=mode, scene=scene, n_objects=4))
+    env.render_images = False
+    obs, _ = env.reset(seed=3)
+    assert env._cameras._renderer is None and not obs["image_wrist"].any()  # nothing rendered, nothing made
+    env.render_images = True
+    obs, _ = env.reset(seed=3)
+    reference = mujoco.Renderer(env.model, sim.image_height, sim.image_width)
+    reference.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(sim.shadows)
+    reference.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+    for cam in sim.cameras:
+        reference.update_scene(env.data, camera=cam)
+        assert np.array_equal(obs[f"image_{cam}"], reference.render()), cam
+    reference.close()
     env.close()
 
 
