@@ -9,7 +9,8 @@ params.yaml `parallel` (`configure`, which every stage calls with its params):
   (docs/scale_out.md). A task whose worker dies is run again elsewhere: every task is a function of
   its item alone (an episode of its seed), so results are the same whichever backend and worker count.
 Worker processes:
-- die with their parent (the stage): PR_SET_PDEATHSIG plus a watchdog thread in local workers, a
+- die with their parent (the stage): PR_SET_PDEATHSIG (from their first import of pipeline, see
+  pipeline/__init__) plus a watchdog thread in local workers, a
   watchdog on the stage's pid in LocalCluster workers, so a `kill -9` of the stage leaves none;
 - use `threads` intra-op threads each (one per core: more only contend), in-process runs too, so
   results do not depend on the worker count;
@@ -33,6 +34,7 @@ from typing import TypeVar
 
 from tqdm import tqdm
 
+from pipeline import STAGE_PID_VAR
 from pipeline.config import ParallelConfig
 
 T = TypeVar("T")
@@ -133,6 +135,7 @@ def _local_pool(workers: int, threads: int) -> ProcessPoolExecutor:
     if key not in _POOLS:
         import atexit
 
+        os.environ[STAGE_PID_VAR] = str(os.getpid())  # the workers die with this process from their first import of pipeline
         pool = ProcessPoolExecutor(
             max_workers=workers, mp_context=get_context("spawn"), initializer=_init_worker, initargs=(os.getpid(), threads),
         )  # fmt: skip

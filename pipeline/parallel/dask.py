@@ -15,6 +15,7 @@ from typing import Any, TypeVar
 
 from distributed import Client, LocalCluster, WorkerPlugin, as_completed
 
+from pipeline import STAGE_PID_VAR
 from pipeline.config import ParallelConfig
 from pipeline.parallel import THREAD_VARS, WATCHDOG_S, worker_count
 
@@ -46,6 +47,7 @@ def dask_client(cfg: ParallelConfig, workers: int, threads: int = 1) -> Any:
             client = Client(cfg.address)
             client.register_plugin(_WorkerSetup(threads, None))
         else:
+            os.environ[STAGE_PID_VAR] = str(os.getpid())  # its workers die with this process (pipeline/__init__)
             cluster = LocalCluster(n_workers=key[1], threads_per_worker=1, processes=True, dashboard_address=None,
                                    silence_logs=40)  # fmt: skip  (40: logging.ERROR)
             client = Client(cluster)

@@ -12,7 +12,10 @@ docs/session_logs.md; pipeline/data/mcap_convert.py reads logs back into LeRobot
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import signal
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -208,9 +211,10 @@ class SessionRecorder:
             data = enc.encode(images[cam])
             msgs.append((CAMERA_PREFIX + cam, new_message(enc.schema, timestamp=ts, frame_id=cam, format=enc.format, data=data)))
         msgs.append((LABELS, labels))  # last: a tick is complete once its labels are in
-        self._write("tick", ns, msgs)
-        self._first_tick = ns if self._first_tick is None else self._first_tick
-        self._last_tick = ns
+        with signals_held():  # a tick's messages and its count go in together
+            self._write("tick", ns, msgs)
+            self._first_tick = ns if self._first_tick is None else self._first_tick
+            self._last_tick = ns
 
     def event(self, t: float, name: str) -> None:
         """Control of the arm changed hands at tick time `t`: "takeover" or "handback" (on /events)."""
@@ -236,8 +240,10 @@ class SessionRecorder:
                 "log.duration_s": 0.0 if first is None or last is None else (last - first) / 1e9,
             }  # fmt: skip
             # lenient: a summary value JSON cannot hold must not cost the whole session's log
-            self._writer.add_metadata(SUMMARY_RECORD, encode_metadata({**(summary or {}), **own}, strict=False))
-            self._writer.finish()
+            record = encode_metadata({**(summary or {}), **own}, strict=False)
+            with signals_held():
+                self._writer.add_metadata(SUMMARY_RECORD, record)
+                self._writer.finish()
         finally:
             self._file.close()
 
@@ -269,12 +275,42 @@ class SessionRecorder:
         return ns
 
     def _write(self, stream: str, ns: int, msgs: list[tuple[str, Any]]) -> None:
-        for topic, msg in msgs:
-            self._put(topic, ns, msg.SerializeToString())
-        self._last_t[stream] = ns
-        self._counts[stream] += 1
+        data = [(topic, msg.SerializeToString()) for topic, msg in msgs]
+        with signals_held():  # a chunk half-written by an interrupted writer is a damaged log
+            for topic, payload in data:
+                self._put(topic, ns, payload)
+            self._last_t[stream] = ns
+            self._counts[stream] += 1
 
     def _put(self, topic: str, ns: int, data: bytes) -> None:
         seq = self._seq[topic]
         self._seq[topic] = seq + 1
         self._writer.add_message(self._channels[topic], log_time=ns, data=data, publish_time=ns, sequence=seq)
+
+
+HELD_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextmanager
+def signals_held() -> Iterator[None]:
+    """Run a block with Ctrl-C and SIGTERM held: one that arrives meanwhile goes, once the block is done,
+    to the handler it would have met (KeyboardInterrupt, a stage's own handler, or the default action).
+    The MCAP writer is Python: a KeyboardInterrupt between a chunk's header and its data leaves a log
+    no reader opens. Outside the main thread (where signals are not handled) the block just runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[tuple[int, Any]] = []
+    previous = {s: signal.signal(s, lambda signum, frame: caught.append((signum, frame))) for s in HELD_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if caught:
+            signum, frame = caught[0]
+            handler = previous[signum]
+            if callable(handler):
+                handler(signum, frame)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(signum)

@@ -57,3 +57,46 @@ def test_kill_9_of_a_parallel_stage_leaves_no_child(project, backend):
     for k in survivors:  # do not leave them behind if the test fails
         os.kill(k, signal.SIGKILL)
     assert survivors == [], f"{len(survivors)} of {len(kids)} children outlived the stage by 5 s"
+
+
+SLOW_START = """
+import time
+
+import pipeline  # noqa: F401  (a worker's first import of the package)
+from pipeline.parallel import map_ordered
+
+if __name__ == "__mp_main__":  # a spawned worker re-importing the stage's module: a slow start (heavy imports, a loaded machine)
+    time.sleep(60)
+
+
+def task(x):
+    time.sleep(600)
+
+
+if __name__ == "__main__":
+    map_ordered(task, [1, 2], workers=2, desc="slow start", progress=False)
+"""
+
+
+def test_kill_9_while_the_workers_are_still_starting_leaves_no_child(project):
+    """Killed before pipeline.parallel's initializer has run in its workers (they are still importing the
+    stage's modules), a stage still takes them along: they ask for SIGKILL at their first import of pipeline."""
+    (project / "slow_start.py").write_text(SLOW_START)
+    proc = popen(["slow_start.py"], project)
+    deadline = time.monotonic() + 60
+    kids: set[int] = set()
+    while time.monotonic() < deadline and len(kids) < 3:  # two workers and the resource tracker
+        time.sleep(0.2)
+        kids = descendants(proc.pid)
+    assert len(kids) >= 2, "the stage never started its workers"
+    time.sleep(3.0)  # the workers are in their slow start, past their first import of pipeline
+    kids = descendants(proc.pid)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and any(alive(k) for k in kids):
+        time.sleep(0.1)
+    survivors = [k for k in kids if alive(k)]
+    for k in survivors:
+        os.kill(k, signal.SIGKILL)
+    assert survivors == [], f"{len(survivors)} of {len(kids)} starting children outlived the stage by 5 s"

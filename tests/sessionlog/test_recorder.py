@@ -3,7 +3,9 @@ metadata, misuse, and every message valid against the schema the log carries."""
 
 from __future__ import annotations
 
+import builtins
 import math
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +13,7 @@ import pytest
 from google.protobuf import descriptor_pb2
 from mcap.reader import make_reader
 
+from pipeline.sessionlog import recorder
 from pipeline.sessionlog.format import epoch_ns, pose_from_message, pose_message
 from pipeline.sessionlog.reader import read_vr_samples, session_metadata
 from pipeline.sessionlog.recorder import SessionRecorder
@@ -178,6 +181,42 @@ def test_an_exception_still_leaves_a_readable_log(tmp_path: Path) -> None:
             raise RuntimeError("operator fell over")
     assert session_metadata(path)["summary"]["log.error"] == "RuntimeError: operator fell over"
     assert len(read_vr_samples(path)) == 1
+
+
+class InterruptingFile:
+    """A file whose `n`-th write raises Ctrl-C in this process in the middle of the writer's work."""
+
+    def __init__(self, f, n: int) -> None:
+        self._f, self._left = f, n
+
+    def write(self, data):
+        self._left -= 1
+        if self._left == 0:
+            signal.raise_signal(signal.SIGINT)  # the handler runs at once: KeyboardInterrupt, unless held
+        return self._f.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self._f, name)
+
+
+@pytest.mark.parametrize("at_write", [5, 6, 12])  # the recorder's set-up makes 4 writes, each chunk 3
+def test_ctrl_c_while_a_chunk_is_written_leaves_a_readable_log(tmp_path: Path, monkeypatch, at_write: int) -> None:
+    """Ctrl-C (or SIGTERM, a live session's) that lands while the writer writes a chunk waits until the
+    chunk is whole, so the log closes with every finished tick (without holding: a damaged record)."""
+    path = tmp_path / "s.mcap"
+    kw = dict(arm_joints=ARM, hand_joints=HAND, fingers=FINGERS, cameras=("wrist",), metadata={}, chunk_bytes=2048)
+    ticks = 0
+    monkeypatch.setattr(recorder, "open", lambda *a, **k: InterruptingFile(builtins.open(*a, **k), at_write), raising=False)
+    with pytest.raises(KeyboardInterrupt):
+        with SessionRecorder(path, **kw) as rec:  # type: ignore[arg-type]
+            for i in range(200):
+                rec.tick(i / 30, obs(i / 30, ("wrist",)), np.zeros(6), np.zeros(12), 4, 3, False)
+                ticks += 1
+    meta = session_metadata(path)  # a damaged record would raise here
+    labels = sum(1 for _, channel, _ in make_reader(open(path, "rb")).iter_messages() if channel.topic == "/labels")
+    assert meta["summary"]["log.error"].startswith("KeyboardInterrupt")
+    assert meta["summary"]["log.n_ticks"] == labels == ticks + 1  # the tick Ctrl-C landed in is whole, and kept
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is back
 
 
 def test_misuse_is_refused(tmp_path: Path) -> None:
