@@ -40,13 +40,20 @@ def test_kill_9_of_a_parallel_stage_leaves_no_child(project, backend):
     raw["grasp_check"]["hold_s"] = 1000.0  # long tasks: the workers are busy when the stage dies
     (project / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     proc = popen(["-m", "stages.grasp_check", "--params", "params.yaml"], project)  # workers: 0 = one per core
+    kids, survivors = kill_9_once_started(proc, settle_s=2.0)  # the workers are busy with grasps by then
+    assert survivors == [], f"{len(survivors)} of {len(kids)} children outlived the stage by 5 s"
+
+
+def kill_9_once_started(proc, settle_s: float) -> tuple[set[int], list[int]]:
+    """Wait for the stage's two workers (and the resource tracker), `settle_s` more, then `kill -9` the
+    stage: (its children then, those still alive 5 s later). Survivors are killed, not left behind."""
     deadline = time.monotonic() + 120
     kids: set[int] = set()
     while time.monotonic() < deadline and len(kids) < 3:  # two workers and the resource tracker
         time.sleep(0.2)
         kids = descendants(proc.pid)
     assert len(kids) >= 2, "the stage never started its workers"
-    time.sleep(2.0)  # the workers are busy with grasps
+    time.sleep(settle_s)
     kids = descendants(proc.pid)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=10)
@@ -56,7 +63,7 @@ def test_kill_9_of_a_parallel_stage_leaves_no_child(project, backend):
     survivors = [k for k in kids if alive(k)]
     for k in survivors:  # do not leave them behind if the test fails
         os.kill(k, signal.SIGKILL)
-    assert survivors == [], f"{len(survivors)} of {len(kids)} children outlived the stage by 5 s"
+    return kids, survivors
 
 
 SLOW_START = """
@@ -83,20 +90,5 @@ def test_kill_9_while_the_workers_are_still_starting_leaves_no_child(project):
     stage's modules), a stage still takes them along: they ask for SIGKILL at their first import of pipeline."""
     (project / "slow_start.py").write_text(SLOW_START)
     proc = popen(["slow_start.py"], project)
-    deadline = time.monotonic() + 60
-    kids: set[int] = set()
-    while time.monotonic() < deadline and len(kids) < 3:  # two workers and the resource tracker
-        time.sleep(0.2)
-        kids = descendants(proc.pid)
-    assert len(kids) >= 2, "the stage never started its workers"
-    time.sleep(3.0)  # the workers are in their slow start, past their first import of pipeline
-    kids = descendants(proc.pid)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait(timeout=10)
-    deadline = time.monotonic() + 5
-    while time.monotonic() < deadline and any(alive(k) for k in kids):
-        time.sleep(0.1)
-    survivors = [k for k in kids if alive(k)]
-    for k in survivors:
-        os.kill(k, signal.SIGKILL)
+    kids, survivors = kill_9_once_started(proc, settle_s=3.0)  # the workers are in their slow start, past their first import of pipeline
     assert survivors == [], f"{len(survivors)} of {len(kids)} starting children outlived the stage by 5 s"
