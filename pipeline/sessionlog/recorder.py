@@ -114,31 +114,39 @@ class SessionRecorder:
         self._last_tick: int | None = None
         self._closed = False
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "wb")  # closed in close()
-        self._writer = Writer(self._file, chunk_size=chunk_bytes, compression=CompressionType.ZSTD)
-        self._writer.start(profile="", library=f"dexcopilot-session-log/{LOG_FORMAT}")
-        self._schema_ids: dict[str, int] = {}
-        self._channels: dict[str, int] = {}
-        self._seq: dict[str, int] = {}
-        vr, tick = VR_RATE_HZ, tick_hz
-        self._channel(VR_POSE, POSE_SCHEMA, vr, frame_id="vr", unit="m")
-        self._channel(VR_INPUT, VR_INPUT_SCHEMA, vr, unit="s (t_sender), rad (hand)")
-        self._channel(ARM_COMMAND, JOINT_COMMAND_SCHEMA, vr, unit="rad")
-        self._channel(ARM_TARGET_POSE, POSE_SCHEMA, vr, frame_id="world", unit="m")
-        self._channel(ARM_STATE, JOINT_STATES_SCHEMA, tick, unit="rad")
-        self._channel(HAND_STATE, JOINT_STATES_SCHEMA, tick, unit="rad, N m")
-        self._channel(HAND_COMMAND, JOINT_COMMAND_SCHEMA, tick, unit="rad")
-        self._channel(ARM_ACTION, JOINT_COMMAND_SCHEMA, tick, unit="rad")
-        self._channel(EE_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
-        self._channel(OBJECT_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
-        self._channel(TACTILE_RAW, TENSOR_SCHEMA, tick, unit="N", axes="finger,row,col,component")
-        self._channel(TACTILE_FORCE, TENSOR_SCHEMA, tick, unit="N", axes="finger,axis")
-        self._channel(TACTILE_SLIP, TENSOR_SCHEMA, tick, unit="m/s", axes="finger")
-        for cam, enc in self.image_encoders.items():
-            self._channel(CAMERA_PREFIX + cam, enc.schema, tick, frame_id=cam, unit="rgb", encoder=enc.describe())
-        self._channel(LABELS, LABELS_SCHEMA, tick, unit="Source code")
-        self._channel(EVENTS, EVENT_SCHEMA, 0.0)
-        self._writer.add_metadata(SESSION_RECORD, session)
+        SIGNALS.open()  # Ctrl-C and SIGTERM wait for whole records until close()
+        try:
+            with SIGNALS.held():
+                self._file = open(self.path, "wb")  # closed in close()
+                self._writer = Writer(self._file, chunk_size=chunk_bytes, compression=CompressionType.ZSTD)
+                self._writer.start(profile="", library=f"dexcopilot-session-log/{LOG_FORMAT}")
+                self._schema_ids: dict[str, int] = {}
+                self._channels: dict[str, int] = {}
+                self._seq: dict[str, int] = {}
+                vr, tick = VR_RATE_HZ, tick_hz
+                self._channel(VR_POSE, POSE_SCHEMA, vr, frame_id="vr", unit="m")
+                self._channel(VR_INPUT, VR_INPUT_SCHEMA, vr, unit="s (t_sender), rad (hand)")
+                self._channel(ARM_COMMAND, JOINT_COMMAND_SCHEMA, vr, unit="rad")
+                self._channel(ARM_TARGET_POSE, POSE_SCHEMA, vr, frame_id="world", unit="m")
+                self._channel(ARM_STATE, JOINT_STATES_SCHEMA, tick, unit="rad")
+                self._channel(HAND_STATE, JOINT_STATES_SCHEMA, tick, unit="rad, N m")
+                self._channel(HAND_COMMAND, JOINT_COMMAND_SCHEMA, tick, unit="rad")
+                self._channel(ARM_ACTION, JOINT_COMMAND_SCHEMA, tick, unit="rad")
+                self._channel(EE_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
+                self._channel(OBJECT_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
+                self._channel(TACTILE_RAW, TENSOR_SCHEMA, tick, unit="N", axes="finger,row,col,component")
+                self._channel(TACTILE_FORCE, TENSOR_SCHEMA, tick, unit="N", axes="finger,axis")
+                self._channel(TACTILE_SLIP, TENSOR_SCHEMA, tick, unit="m/s", axes="finger")
+                for cam, enc in self.image_encoders.items():
+                    self._channel(CAMERA_PREFIX + cam, enc.schema, tick, frame_id=cam, unit="rgb", encoder=enc.describe())
+                self._channel(LABELS, LABELS_SCHEMA, tick, unit="Source code")
+                self._channel(EVENTS, EVENT_SCHEMA, 0.0)
+                self._writer.add_metadata(SESSION_RECORD, session)
+        except BaseException:  # no recorder: the file so far (a header, no footer) reads as a cut-off log
+            if hasattr(self, "_file"):
+                self._file.close()
+            SIGNALS.close()
+            raise
 
     # ------------------------------------------------------------ streams
     # Each call builds all its messages before writing any: a bad input never leaves half a tick.
@@ -211,7 +219,7 @@ class SessionRecorder:
             data = enc.encode(images[cam])
             msgs.append((CAMERA_PREFIX + cam, new_message(enc.schema, timestamp=ts, frame_id=cam, format=enc.format, data=data)))
         msgs.append((LABELS, labels))  # last: a tick is complete once its labels are in
-        with signals_held():  # a tick's messages and its count go in together
+        with SIGNALS.held():  # a tick's messages and its count go in together
             self._write("tick", ns, msgs)
             self._first_tick = ns if self._first_tick is None else self._first_tick
             self._last_tick = ns
@@ -241,11 +249,12 @@ class SessionRecorder:
             }  # fmt: skip
             # lenient: a summary value JSON cannot hold must not cost the whole session's log
             record = encode_metadata({**(summary or {}), **own}, strict=False)
-            with signals_held():
+            with SIGNALS.held():
                 self._writer.add_metadata(SUMMARY_RECORD, record)
                 self._writer.finish()
         finally:
             self._file.close()
+            SIGNALS.close()
 
     def __enter__(self) -> SessionRecorder:
         return self
@@ -276,7 +285,7 @@ class SessionRecorder:
 
     def _write(self, stream: str, ns: int, msgs: list[tuple[str, Any]]) -> None:
         data = [(topic, msg.SerializeToString()) for topic, msg in msgs]
-        with signals_held():  # a chunk half-written by an interrupted writer is a damaged log
+        with SIGNALS.held():  # a chunk half-written by an interrupted writer is a damaged log
             for topic, payload in data:
                 self._put(topic, ns, payload)
             self._last_t[stream] = ns
@@ -288,29 +297,69 @@ class SessionRecorder:
         self._writer.add_message(self._channels[topic], log_time=ns, data=data, publish_time=ns, sequence=seq)
 
 
+
 HELD_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
-@contextmanager
-def signals_held() -> Iterator[None]:
-    """Run a block with Ctrl-C and SIGTERM held: one that arrives meanwhile goes, once the block is done,
-    to the handler it would have met (KeyboardInterrupt, a stage's own handler, or the default action).
-    The MCAP writer is Python: a KeyboardInterrupt between a chunk's header and its data leaves a log
-    no reader opens. Outside the main thread (where signals are not handled) the block just runs."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[tuple[int, Any]] = []
-    previous = {s: signal.signal(s, lambda signum, frame: caught.append((signum, frame))) for s in HELD_SIGNALS}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-        if caught:
-            signum, frame = caught[0]
-            handler = previous[signum]
-            if callable(handler):
-                handler(signum, frame)
-            elif handler == signal.SIG_DFL:
-                signal.raise_signal(signum)
+class SignalGate:
+    """Ctrl-C and SIGTERM wait while a `held()` block runs: one that arrives meanwhile goes, once the
+    outermost block is done, to the handler it would have met (KeyboardInterrupt, a program's own
+    handler, or the default action). The MCAP writer is Python: a KeyboardInterrupt between a chunk's
+    header and its data leaves a log no reader opens.
+
+    The gate's handler stands in for the program's while at least one recorder is open (`open` /
+    `close`, counted), so a held block costs a counter, not a handler swap. Signals are handled in the
+    main thread only: elsewhere (a Dask worker's task thread) the gate does nothing."""
+
+    def __init__(self) -> None:
+        self.users = self.depth = 0
+        self.pending: tuple[int, Any] | None = None
+        self.saved: dict[int, Any] = {}
+
+    def open(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        if self.users == 0:
+            self.saved = {s: signal.signal(s, self._handle) for s in HELD_SIGNALS}
+        self.users += 1
+
+    def close(self) -> None:
+        if threading.current_thread() is not threading.main_thread() or self.users == 0:
+            return
+        self.users -= 1
+        if self.users == 0:
+            for s, handler in self.saved.items():
+                if signal.getsignal(s) == self._handle:  # not replaced meanwhile by the program
+                    signal.signal(s, handler)
+
+    @contextmanager
+    def held(self) -> Iterator[None]:
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+        self.depth += 1
+        try:
+            yield
+        finally:
+            self.depth -= 1
+            if self.depth == 0 and self.pending is not None:
+                signum, frame = self.pending
+                self.pending = None
+                self._deliver(signum, frame)
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.depth:
+            self.pending = self.pending or (signum, frame)
+        else:
+            self._deliver(signum, frame)
+
+    def _deliver(self, signum: int, frame: Any) -> None:
+        handler = self.saved.get(signum, signal.SIG_DFL)
+        if callable(handler):
+            handler(signum, frame)
+        elif handler == signal.SIG_DFL:
+            signal.signal(signum, signal.SIG_DFL)
+            signal.raise_signal(signum)
+
+
+SIGNALS = SignalGate()  # the process's gate, shared by every recorder
