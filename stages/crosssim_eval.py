@@ -20,7 +20,7 @@ from pipeline import paths
 from pipeline.artifacts import wall_time_s, write_report
 from pipeline.config import TACTILE_VARIANTS
 from pipeline.errors import exit_on_error
-from pipeline.eval.crosssim import SIMULATORS, run_crosssim, select_trials
+from pipeline.eval.crosssim import SIMULATORS, reran, run_crosssim, select_trials
 from pipeline.eval.hand_vla import named_contenders
 from pipeline.eval.hand_vla_plan import plan_trials
 from pipeline.eval.transfer import REFERENCE, reproduced, summarise, tactile_comparisons
@@ -44,7 +44,7 @@ def main() -> None:
     vlas = [f"vla_{v}" for v in TACTILE_VARIANTS]
     pairs = [(vlas[0], v) for v in vlas[1:]]
     differences = [d for sim in SIMULATORS if sim != REFERENCE for d in tactile_comparisons(rows, pairs, sim, params.seed, cfg.bootstrap)]
-    rerun = [r for r in rows if r["trial"] < cfg.mujoco_rerun]  # the MuJoCo runs made here; the others are hand_vla_eval's
+    rerun = [r for r in rows if reran(r["trial"], cfg.mujoco_rerun)]  # the MuJoCo runs made here; the others are hand_vla_eval's
     report = {
         "summary": summary, "table": table(summary), "tactile": differences, "tactile_table": difference_table(differences),
         "protocol": {"plan": "hand_vla_eval's clutter trials, the first of each split in plan order (docs/hand_vla_eval.md)",

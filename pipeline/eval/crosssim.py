@@ -69,16 +69,14 @@ def run_crosssim(
     names = [c.name for c in contenders]
     if len(set(names)) != len(names):
         raise ValueError(f"contender names must be unique, got {names}")
+    runs = [(s, c, t) for t in trials for c in contenders for s in simulators_for(c)]
     theirs = {row_key(r): r for r in reference or ()}
-    jobs, read = [], {}
-    for t in trials:
-        for c in contenders:
-            for s in simulators_for(c):
-                key = (c.name, t.protocol, t.split, t.index)
-                if s == REFERENCE and reference is not None and t.index >= rerun and key in theirs:
-                    read[(s, *key)] = {"simulator": s} | dict(theirs[key])
-                else:
-                    jobs.append((s, sim, str(catalog_path), demos, cfg, c, t))
+    read = {}  # run index -> hand_vla_eval's row of that MuJoCo run
+    for i, (s, c, t) in enumerate(runs):
+        key = (c.name, t.protocol, t.split, t.index)
+        if s == REFERENCE and not reran(t.index, rerun) and key in theirs:
+            read[i] = {"simulator": s} | dict(theirs[key])
+    jobs = [(s, sim, str(catalog_path), demos, cfg, c, t) for i, (s, c, t) in enumerate(runs) if i not in read]
     modules = {__name__, "pipeline.eval.hand_vla", "pipeline.crosssim.env", *(policy_module(HAND_POLICIES, c.policy) for c in contenders)}
     checkpoints = [p for c in contenders for v in c.options.values() if isinstance(v, (str, Path)) for p in checkpoint_files(Path(v))]
     salt = code_digest(*sorted(modules)) + file_digest(*checkpoints)
@@ -88,6 +86,11 @@ def run_crosssim(
         if check["differ"]:
             raise DatasetError(f"hand_vla_eval's rows do not reproduce here: {len(check['differ'])} of {check['compared']} re-run MuJoCo runs differ "
                                f"(first: {check['differ'][0]}); re-run hand_vla_eval on this machine (dvc repro -f hand_vla_eval)")  # fmt: skip
-    out = {(r["simulator"], *row_key(r)): r for r in made} | read
-    return [out[(s, c.name, t.protocol, t.split, t.index)] for t in trials for c in contenders for s in simulators_for(c)]
+    made_rows = iter(made)  # in job order
+    return [read[i] if i in read else next(made_rows) for i in range(len(runs))]
+
+
+def reran(trial_index: int, rerun: int) -> bool:
+    """Whether `run_crosssim` runs this trial in MuJoCo when given hand_vla_eval's rows (the first `rerun` of a split)."""
+    return trial_index < rerun
 

@@ -21,9 +21,7 @@ the catalog) stay cached in each worker process across tasks.
 
 from __future__ import annotations
 
-import ctypes
 import os
-import signal
 import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
@@ -34,13 +32,12 @@ from typing import TypeVar
 
 from tqdm import tqdm
 
-from pipeline import STAGE_PID_VAR
+from pipeline import STAGE_PID_VAR, die_with_parent
 from pipeline.config import ParallelConfig
 
 T = TypeVar("T")
 R = TypeVar("R")
 
-PR_SET_PDEATHSIG = 1  # linux/prctl.h
 WATCHDOG_S = 0.5
 THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
 
@@ -182,10 +179,7 @@ def _threads(n: int) -> Iterator[None]:
 
 def _init_worker(parent_pid: int, threads: int) -> None:
     """In each worker: die with the parent, and use `threads` intra-op threads."""
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-    except (OSError, AttributeError):  # not Linux: the watchdog below still ends the worker
-        pass
+    die_with_parent()  # not Linux: the watchdog below still ends the worker
     if os.getppid() != parent_pid:  # the parent died before prctl took effect
         os._exit(1)
 

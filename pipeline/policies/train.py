@@ -105,7 +105,8 @@ def data_path(
 ) -> DataPath:
     """Decide how `policy` reads the dataset at `root`, building the frame (and token) caches it needs."""
     keys = list(policy.config.input_features)
-    cameras = [k for k in keys if k in camera_keys(root)]
+    known = camera_keys(root)
+    cameras = [k for k in keys if k in known]
     if frame_cache is False or not cameras or not _chunked(policy.config):
         return DataPath("decode", keys, {}, {})
     t0 = time.perf_counter()

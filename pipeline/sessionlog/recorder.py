@@ -117,31 +117,7 @@ class SessionRecorder:
         SIGNALS.open()  # Ctrl-C and SIGTERM wait for whole records until close()
         try:
             with SIGNALS.held():
-                self._file = open(self.path, "wb")  # closed in close()
-                self._writer = Writer(self._file, chunk_size=chunk_bytes, compression=CompressionType.ZSTD)
-                self._writer.start(profile="", library=f"dexcopilot-session-log/{LOG_FORMAT}")
-                self._schema_ids: dict[str, int] = {}
-                self._channels: dict[str, int] = {}
-                self._seq: dict[str, int] = {}
-                vr, tick = VR_RATE_HZ, tick_hz
-                self._channel(VR_POSE, POSE_SCHEMA, vr, frame_id="vr", unit="m")
-                self._channel(VR_INPUT, VR_INPUT_SCHEMA, vr, unit="s (t_sender), rad (hand)")
-                self._channel(ARM_COMMAND, JOINT_COMMAND_SCHEMA, vr, unit="rad")
-                self._channel(ARM_TARGET_POSE, POSE_SCHEMA, vr, frame_id="world", unit="m")
-                self._channel(ARM_STATE, JOINT_STATES_SCHEMA, tick, unit="rad")
-                self._channel(HAND_STATE, JOINT_STATES_SCHEMA, tick, unit="rad, N m")
-                self._channel(HAND_COMMAND, JOINT_COMMAND_SCHEMA, tick, unit="rad")
-                self._channel(ARM_ACTION, JOINT_COMMAND_SCHEMA, tick, unit="rad")
-                self._channel(EE_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
-                self._channel(OBJECT_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
-                self._channel(TACTILE_RAW, TENSOR_SCHEMA, tick, unit="N", axes="finger,row,col,component")
-                self._channel(TACTILE_FORCE, TENSOR_SCHEMA, tick, unit="N", axes="finger,axis")
-                self._channel(TACTILE_SLIP, TENSOR_SCHEMA, tick, unit="m/s", axes="finger")
-                for cam, enc in self.image_encoders.items():
-                    self._channel(CAMERA_PREFIX + cam, enc.schema, tick, frame_id=cam, unit="rgb", encoder=enc.describe())
-                self._channel(LABELS, LABELS_SCHEMA, tick, unit="Source code")
-                self._channel(EVENTS, EVENT_SCHEMA, 0.0)
-                self._writer.add_metadata(SESSION_RECORD, session)
+                self._start(session, chunk_bytes, tick_hz)
         except BaseException:  # no recorder: the file so far (a header, no footer) reads as a cut-off log
             if hasattr(self, "_file"):
                 self._file.close()
@@ -266,6 +242,34 @@ class SessionRecorder:
         self.close(None if exc is None else {"log.error": f"{type(exc).__name__}: {exc}"})
 
     # ------------------------------------------------------------ internals
+
+    def _start(self, session: dict[str, str], chunk_bytes: int, tick_hz: float) -> None:
+        """Open the file and write the header, the schemas and channels, and the session record."""
+        self._file = open(self.path, "wb")  # closed in close()
+        self._writer = Writer(self._file, chunk_size=chunk_bytes, compression=CompressionType.ZSTD)
+        self._writer.start(profile="", library=f"dexcopilot-session-log/{LOG_FORMAT}")
+        self._schema_ids: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._seq: dict[str, int] = {}
+        vr, tick = VR_RATE_HZ, tick_hz
+        self._channel(VR_POSE, POSE_SCHEMA, vr, frame_id="vr", unit="m")
+        self._channel(VR_INPUT, VR_INPUT_SCHEMA, vr, unit="s (t_sender), rad (hand)")
+        self._channel(ARM_COMMAND, JOINT_COMMAND_SCHEMA, vr, unit="rad")
+        self._channel(ARM_TARGET_POSE, POSE_SCHEMA, vr, frame_id="world", unit="m")
+        self._channel(ARM_STATE, JOINT_STATES_SCHEMA, tick, unit="rad")
+        self._channel(HAND_STATE, JOINT_STATES_SCHEMA, tick, unit="rad, N m")
+        self._channel(HAND_COMMAND, JOINT_COMMAND_SCHEMA, tick, unit="rad")
+        self._channel(ARM_ACTION, JOINT_COMMAND_SCHEMA, tick, unit="rad")
+        self._channel(EE_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
+        self._channel(OBJECT_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
+        self._channel(TACTILE_RAW, TENSOR_SCHEMA, tick, unit="N", axes="finger,row,col,component")
+        self._channel(TACTILE_FORCE, TENSOR_SCHEMA, tick, unit="N", axes="finger,axis")
+        self._channel(TACTILE_SLIP, TENSOR_SCHEMA, tick, unit="m/s", axes="finger")
+        for cam, enc in self.image_encoders.items():
+            self._channel(CAMERA_PREFIX + cam, enc.schema, tick, frame_id=cam, unit="rgb", encoder=enc.describe())
+        self._channel(LABELS, LABELS_SCHEMA, tick, unit="Source code")
+        self._channel(EVENTS, EVENT_SCHEMA, 0.0)
+        self._writer.add_metadata(SESSION_RECORD, session)
 
     def _channel(self, topic: str, schema: str, rate_hz: float, **meta: str) -> None:
         if schema not in self._schema_ids:  # registered when first used: a log holds only the schemas it needs
