@@ -33,7 +33,12 @@ from pipeline.sim.hands.spec import HandSpec
 ARM_DOF = 6
 
 
-@functools.lru_cache(maxsize=4)
+# Room for every checkpoint one worker meets: an evaluation runs its contenders in turn on each trial
+# (hand_vla_eval: five VLAs), and a cache smaller than the cycle misses on every load (0.2-0.4 s each).
+LOADED_POLICIES = 16
+
+
+@functools.lru_cache(maxsize=LOADED_POLICIES)
 def _load(path: str, mtime_ns: int) -> tuple[Any, Any, Any]:
     from lerobot.configs import PreTrainedConfig
     from lerobot.policies.factory import get_policy_class, make_pre_post_processors

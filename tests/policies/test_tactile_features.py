@@ -222,3 +222,19 @@ def _dexvla(tmp_path: Path, tiny, step: TactileLatentStep | None = None) -> str:
     for thing in (policy, pre, post):
         thing.save_pretrained(out)
     return str(out)
+
+
+def test_an_evaluation_cycling_its_contenders_loads_each_checkpoint_once(ae, tmp_path, tiny):
+    from pipeline.policies import lerobot_slot
+
+    paths = []
+    for i in range(6):  # more than the old cache of 4: hand_vla_eval cycles five VLAs per trial
+        folder = tmp_path / f"vla{i}"
+        folder.mkdir()
+        paths.append(_dexvla(folder, tiny))
+    lerobot_slot._load.cache_clear()
+    for _ in range(3):  # three trials, every contender in turn
+        policies = [lerobot_slot.load_policy(p, TASK, tactile_encoder=ae, seed=0) for p in paths]
+    info = lerobot_slot._load.cache_info()
+    assert (info.misses, info.hits) == (6, 12), info
+    assert len({id(p.policy) for p in policies}) == 6  # one model per checkpoint, shared across trials

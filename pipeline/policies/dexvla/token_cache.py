@@ -88,9 +88,10 @@ def _build(
     try:
         bar = tqdm(total=shape[0] * shape[1], desc=f"image tokens {key.rsplit('.', 1)[-1]}", unit="frame", disable=not progress)
         for start in range(0, shape[0], BATCH):
-            images = torch.from_numpy(np.array(rows[start : start + BATCH])).permute(0, 3, 1, 2).float() / 255
+            frames = torch.from_numpy(np.array(rows[start : start + BATCH]))
+            images = frames.permute(0, 3, 1, 2).float() / 255
             for view in range(shape[1]):
-                x = images if view == 0 else augment(images, generator)
+                x = images if view == 0 else augment.augment_frames(frames, generator)
                 out[start : start + len(images), view] = encoder(x).numpy()
                 bar.update(len(images))
         bar.close()
