@@ -33,6 +33,10 @@ from pipeline.data.schema import DatasetSchema, Source
 from pipeline.errors import DatasetError
 
 STORE_FORMAT = 1
+# zlib level of the staged .npz files. numpy's savez_compressed uses 6; 1 writes a teleop session (three
+# cameras, 267 frames) in 0.8 s instead of 1.9, 37 % larger. Staging is a resumable cache, not a DVC output:
+# the datasets written from it are the same either way, and np.load reads both.
+NPZ_ZLIB_LEVEL = 1
 _NAME = re.compile(r"^episode_(\d{6,})\.(npz|json)$")
 _REJECTED = re.compile(r"^episode_(\d{6,})\.rejected\.json$")
 
@@ -147,7 +151,7 @@ class EpisodeStore:
         if overwrite:  # never leave a new array file paired with an old sidecar
             self._path(meta.index, "json").unlink(missing_ok=True)
         npz = self._path(meta.index, "npz")
-        _atomic_write(npz, lambda f: np.savez_compressed(f, allow_pickle=False, **arrays))  # type: ignore[arg-type]
+        _atomic_write(npz, lambda f: write_npz(f, arrays))
         _atomic_write(self._path(meta.index, "json"), lambda f: f.write(text))
         self._rejected_path(meta.index).unlink(missing_ok=True)
         return npz
@@ -266,6 +270,15 @@ class EpisodeStore:
         if raw.get("store_format") != STORE_FORMAT:
             raise DatasetError(f"{path}: store format {raw.get('store_format')!r}, this code reads {STORE_FORMAT}")
         return raw
+
+
+def write_npz(f: IO[bytes], arrays: Mapping[str, np.ndarray], level: int = NPZ_ZLIB_LEVEL) -> None:
+    """`np.savez_compressed(f, **arrays)` at zlib `level` (numpy's file layout: one `<key>.npy` member per
+    array, fixed member dates, so equal arrays give equal bytes; at level 6 the bytes equal numpy's)."""
+    with zipfile.ZipFile(f, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=level, allowZip64=True) as zf:
+        for key, value in arrays.items():
+            with zf.open(f"{key}.npy", "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
 
 
 def _atomic_write(path: Path, write: Callable[[IO[bytes]], object]) -> None:

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from data_helpers import episode_meta, synthetic_frames
 
+from pipeline.data import episodes
 from pipeline.data.episodes import EpisodeMeta, EpisodeStore
 from pipeline.data.recording import hand_demos_schema_for
 from pipeline.data.schema import Source
@@ -54,11 +55,11 @@ def test_resume_sees_finished_episodes_and_ignores_crash_leftovers(tmp_path, sch
 def test_a_failed_write_leaves_nothing_behind(tmp_path, schema, monkeypatch):
     store = EpisodeStore(tmp_path, schema)
 
-    def crash(file, **arrays):
+    def crash(file, arrays):
         file.write(b"partial")
         raise KeyboardInterrupt  # the worker is killed mid-write
 
-    monkeypatch.setattr(np, "savez_compressed", crash)
+    monkeypatch.setattr(episodes, "write_npz", crash)
     with pytest.raises(KeyboardInterrupt):
         store.put(episode_meta(0, "teleop"), synthetic_frames(schema, 20, Source.TELEOP, seed=0))
     assert list(tmp_path.iterdir()) == [] and store.done_indices() == []
@@ -112,3 +113,22 @@ def test_worker_processes_share_one_store(tmp_path: Path):
         assert sorted(pool.map(_worker, [(str(tmp_path), i) for i in range(4)])) == [0, 1, 2, 3]
     assert EpisodeStore(tmp_path).done_indices() == [0, 1, 2, 3]
     assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_staged_arrays_are_numpys_npz_at_a_faster_zlib_level(tmp_path):
+    import io
+
+    from pipeline.data.episodes import write_npz
+
+    rng = np.random.default_rng(0)
+    arrays = {"observation.images.wrist": rng.integers(0, 40, (30, 24, 32, 3), dtype=np.uint8),
+              "observation.state": rng.standard_normal((30, 12)).astype(np.float32), "action": np.zeros((30, 12))}  # fmt: skip
+    numpy_default = io.BytesIO()
+    np.savez_compressed(numpy_default, allow_pickle=False, **arrays)
+    at_6, at_1 = io.BytesIO(), io.BytesIO()
+    write_npz(at_6, arrays, level=6)
+    write_npz(at_1, arrays)
+    assert at_6.getvalue() == numpy_default.getvalue()  # numpy's own layout, byte for byte
+    assert at_1.getvalue() != at_6.getvalue()
+    loaded = np.load(io.BytesIO(at_1.getvalue()))
+    assert sorted(loaded.files) == sorted(arrays) and all(np.array_equal(loaded[k], v) and loaded[k].dtype == v.dtype for k, v in arrays.items())
