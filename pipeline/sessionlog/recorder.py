@@ -301,7 +301,6 @@ class SessionRecorder:
         self._writer.add_message(self._channels[topic], log_time=ns, data=data, publish_time=ns, sequence=seq)
 
 
-
 HELD_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
