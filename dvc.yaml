@@ -73,6 +73,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
       - pipeline/data/recording.py
@@ -124,6 +125,7 @@ stages:
       - pipeline/config.py
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/read.py
       - pipeline/data/schema.py
@@ -164,6 +166,7 @@ stages:
       - pipeline/config.py
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/read.py
       - pipeline/data/schema.py
@@ -207,6 +210,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
       - pipeline/data/recording.py
@@ -265,6 +269,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
       - pipeline/data/recording.py
@@ -319,6 +324,7 @@ stages:
       - pipeline/data/__init__.py
       - pipeline/data/derive.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/schema.py
       - pipeline/data/validate.py
@@ -355,6 +361,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
       - pipeline/data/recording.py
@@ -461,6 +468,7 @@ stages:
       - pipeline/data/__init__.py
       - pipeline/data/derive.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/read.py
       - pipeline/data/schema.py
@@ -536,6 +544,7 @@ stages:
         - pipeline/data/__init__.py
         - pipeline/data/derive.py
         - pipeline/data/episodes.py
+        - pipeline/data/lerobot_stats.py
         - pipeline/data/lerobot_writer.py
         - pipeline/data/schema.py
         - pipeline/data/validate.py
@@ -585,6 +594,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
       - pipeline/data/recording.py
@@ -649,6 +659,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
       - pipeline/data/recording.py
@@ -748,6 +759,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/mcap_convert.py
       - pipeline/data/publish.py
@@ -854,6 +866,7 @@ stages:
       - pipeline/data/__init__.py
       - pipeline/data/derive.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/schema.py
       - pipeline/data/validate.py
@@ -899,6 +912,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
       - pipeline/data/recording.py
@@ -947,6 +961,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/mcap_convert.py
       - pipeline/data/publish.py
@@ -999,6 +1014,7 @@ stages:
       - pipeline/data/__init__.py
       - pipeline/data/derive.py
       - pipeline/data/episodes.py
+      - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/read.py
       - pipeline/data/recording.py

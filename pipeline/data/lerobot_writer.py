@@ -57,6 +57,8 @@ def write_lerobot_dataset(
     from lerobot.datasets.lerobot_dataset import LeRobotDataset  # ~4 s import: only when writing
     from tqdm import tqdm
 
+    from pipeline.data.lerobot_stats import fast_stats
+
     out_root = Path(out_root)
     indices = store.done_indices()
     if not indices:
@@ -72,7 +74,7 @@ def write_lerobot_dataset(
             use_videos=schema.has_videos, video_backend="pyav", streaming_encoding=schema.has_videos,
             encoder_queue_maxsize=0,  # unbounded: a full queue makes LeRobot drop frames (silently shifting every later frame)
         )  # fmt: skip
-        with _quiet_datasets(), _skip_image_embedding(schema):
+        with _quiet_datasets(), _skip_image_embedding(schema), fast_stats():  # LeRobot's statistics, same numbers
             bar = tqdm(indices, desc=f"writing {repo_id}", unit="episode", disable=not progress)
             rows = [_add_episode(ds, store, index, position, schema) for position, index in enumerate(bar)]
         ds.finalize()
