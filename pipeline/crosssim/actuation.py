@@ -18,7 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 import pybullet as pb
 
-from pipeline.crosssim.weld import WELD_DAMPING_RATIO, WeldReference, quat_conj, rotation_vector, weld_stiffness
+from pipeline.crosssim.weld import WELD_DAMPING_RATIO, WeldReference, cross, quat_conj, rotation_vector, weld_stiffness
 from pipeline.crosssim.world import GRAVITY, BulletWorld, to_wxyz
 from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.hand import PREFIX
@@ -150,13 +150,14 @@ class SoftWeld:
         w, c = self.world, self.world.client
         self.reference.step(self.target)
         ref = self.reference
-        com = c.getBasePositionAndOrientation(w.robot)[0]
-        quat = w.base_frame(w.robot)[1]
+        com_pose = c.getBasePositionAndOrientation(w.robot)
+        com = com_pose[0]
+        quat = w.base_frame(w.robot, com_pose)[1]
         R = matrix_from_quat(quat)
         lin, ang = (np.array(v) for v in c.getBaseVelocity(w.robot))  # of the COM
         arm = matrix_from_quat(ref.quat) @ self.com_in_hand
         goal = ref.pos + arm  # where the COM belongs
-        goal_vel = ref.vel + np.cross(ref.omega, arm)
+        goal_vel = ref.vel + cross(ref.omega, arm)
         rot = rotation_vector(quat_mul(ref.quat, quat_conj(quat)))
         e = np.concatenate([R.T @ (goal - np.array(com)), R.T @ rot])
         wrench = self.S @ e - self.D @ np.concatenate([R.T @ (lin - goal_vel), R.T @ (ang - ref.omega)])  # hand frame, at the COM

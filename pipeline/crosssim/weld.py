@@ -10,6 +10,7 @@ one hand axis, the offset it settles at.
 from __future__ import annotations
 
 import functools
+import math
 
 import mujoco
 import numpy as np
@@ -35,7 +36,7 @@ def weld_solver(hand: str) -> tuple[np.ndarray, np.ndarray]:
 def impedance(r: np.ndarray, solimp: np.ndarray) -> np.ndarray:
     """MuJoCo's constraint impedance d(r) per row: dmin at r = 0 to dmax at |r| >= width, along a
     power sigmoid with its midpoint at `mid` (solimp = dmin, dmax, width, mid, power)."""
-    dmin, dmax, width, mid, power = (float(v) for v in solimp)
+    dmin, dmax, width, mid, power = solimp if isinstance(solimp, tuple) else (float(v) for v in solimp)
     x = np.clip(np.abs(r) / width, 0.0, 1.0)
     y = np.where(x <= mid, x**power / mid ** (power - 1), 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1))
     return dmin + y * (dmax - dmin)
@@ -52,8 +53,9 @@ class WeldReference:
     """
 
     def __init__(self, hand: str, target: np.ndarray, dt: float) -> None:
-        (timeconst, dampratio), self.solimp = weld_solver(hand)
-        dmax = float(self.solimp[1])
+        (timeconst, dampratio), solimp = weld_solver(hand)
+        self.solimp = tuple(float(v) for v in solimp)  # parsed once: impedance() runs twice per physics step
+        dmax = self.solimp[1]
         self.b, self.k, self.dt = 2.0 / (dmax * timeconst), 1.0 / (dmax * timeconst * dampratio) ** 2, dt
         self.pos, self.quat = np.array(target[:3], dtype=float), np.array(target[3:], dtype=float)
         self.vel, self.omega = np.zeros(3), np.zeros(3)
@@ -64,7 +66,7 @@ class WeldReference:
         self.pos = self.pos + self.dt * self.vel
         self.omega = self._advance(self.omega, rotation_vector(quat_mul(np.asarray(target[3:], dtype=float), quat_conj(self.quat))))
         self.quat = quat_mul(quat_from_rotation_vector(self.dt * self.omega), self.quat)
-        self.quat /= np.linalg.norm(self.quat)
+        self.quat /= norm(self.quat)
 
     def _advance(self, v: np.ndarray, error: np.ndarray) -> np.ndarray:
         """Backward Euler of a = -b v + k d (error) error, error = target - current."""
@@ -72,19 +74,32 @@ class WeldReference:
         return (v + self.dt * kd * error) / (1.0 + self.dt * self.b + self.dt**2 * kd)
 
 
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+
+
 def quat_conj(q: np.ndarray) -> np.ndarray:
-    return q * np.array([1.0, -1.0, -1.0, -1.0])
+    return q * _CONJ
+
+
+def norm(v: np.ndarray) -> float:
+    """np.linalg.norm of a 1-D float vector, computed as it does (sqrt of v.dot(v)) without its overhead."""
+    return math.sqrt(v.dot(v))
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross of two 3-vectors, with its products and differences (no fused multiply-add in either)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def rotation_vector(q: np.ndarray) -> np.ndarray:
     """The rotation vector (axis x angle, rad) of a unit quaternion w-x-y-z, the short way round."""
     q = -q if q[0] < 0 else q
-    n = float(np.linalg.norm(q[1:]))
+    n = norm(q[1:])
     return q[1:] / n * 2.0 * np.arctan2(n, q[0]) if n > 1e-12 else np.zeros(3)
 
 
 def quat_from_rotation_vector(v: np.ndarray) -> np.ndarray:
-    angle = float(np.linalg.norm(v))
+    angle = norm(v)
     if angle < 1e-12:
         return np.array([1.0, 0.0, 0.0, 0.0])
     return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * v / angle])

@@ -17,6 +17,7 @@ objects roll on the table with 0.002 f / f_target; the hand on the table with 0.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 import sys
@@ -41,6 +42,21 @@ GRAVITY = 9.81  # m/s^2, MuJoCo's default
 SOLVER_ITERATIONS = 50  # as MuJoCo's SOLVER_OPTIONS["iterations"]
 ROBOT_TABLE_FRICTION = math.sqrt(TABLE_FRICTION[0])  # hand and table: their product is MuJoCo's hand-table 0.3
 URDF_FLAGS = pb.URDF_USE_INERTIA_FROM_FILE
+
+
+class Client(BulletClient):
+    """A BulletClient that binds each PyBullet function to its physics client once.
+
+    BulletClient's `__getattr__` builds a new `functools.partial` on every attribute access (about 20
+    per physics step of a trial); the first one is kept here as an instance attribute, so later
+    accesses skip `__getattr__`. The calls are the same.
+    """
+
+    def __getattr__(self, name: str):
+        attribute = super().__getattr__(name)
+        if name != "disconnect" and isinstance(attribute, functools.partial):
+            self.__dict__[name] = attribute
+        return attribute
 
 
 def to_xyzw(q: np.ndarray | tuple) -> tuple[float, float, float, float]:
@@ -92,9 +108,10 @@ class BulletWorld:
         """(pos, quat w-x-y-z) of object k's body frame (its bounding-box centre, as in MuJoCo)."""
         return self.base_frame(self.objects[k])
 
-    def base_frame(self, body: int) -> tuple[np.ndarray, np.ndarray]:
-        """(pos, quat w-x-y-z) of a body's base link frame in the world."""
-        com_pos, com_orn = self.client.getBasePositionAndOrientation(body)
+    def base_frame(self, body: int, com: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(pos, quat w-x-y-z) of a body's base link frame in the world; `com`: its
+        getBasePositionAndOrientation of this step, when the caller has read it already."""
+        com_pos, com_orn = com if com is not None else self.client.getBasePositionAndOrientation(body)
         pos, orn = self.client.multiplyTransforms(com_pos, com_orn, *self.frame_in_com[body])
         return np.array(pos), self._continuous(body, -1, to_wxyz(orn))
 
@@ -121,7 +138,7 @@ def build_world(layout: WorldLayout, timestep: float) -> BulletWorld:
     if layout.mode not in MODES:
         raise UnknownNameError("mode", layout.mode, MODES)
     with _quiet_stdout():  # Bullet's C code prints "argv[0]=" on every connect
-        c = BulletClient(connection_mode=pb.DIRECT)
+        c = Client(connection_mode=pb.DIRECT)
     c.setPhysicsEngineParameter(fixedTimeStep=timestep, numSubSteps=0, numSolverIterations=SOLVER_ITERATIONS, deterministicOverlappingPairs=1)
     c.setGravity(0.0, 0.0, 0.0)
     tmp = tempfile.TemporaryDirectory(prefix="dexcopilot_bullet_")
