@@ -556,6 +556,7 @@ stages:
         - pipeline/policies/dexvla
         - pipeline/policies/frame_cache.py
         - pipeline/policies/hand_data.py
+        - pipeline/policies/hand_vla.py
         - pipeline/policies/tactile_ae.py
         - pipeline/policies/tactile_dataset.py
         - pipeline/policies/tactile_features.py

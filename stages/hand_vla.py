@@ -17,15 +17,11 @@ from __future__ import annotations
 import json
 from dataclasses import asdict
 
-import torch
-
 from pipeline import paths
 from pipeline.artifacts import read_curve, wall_time_s, write_curve, write_report
-from pipeline.errors import ConfigError, exit_on_error
-from pipeline.policies.dexvla import DexVLAConfig
-from pipeline.policies.pretrain import base_layout
-from pipeline.policies.train import CURVE_COLUMNS, CURVE_FILE, train
-from pipeline.seeding import derive_seed
+from pipeline.errors import exit_on_error
+from pipeline.policies.hand_vla import train_hand_vla
+from pipeline.policies.train import CURVE_COLUMNS, CURVE_FILE
 from stages._common import parse
 
 HEADLINE = ("val_loss",)
@@ -34,23 +30,9 @@ HEADLINE = ("val_loss",)
 def main() -> None:
     args, params = parse(__doc__, lambda p: p.add_argument("variant", help="none | force | force_spatial, optionally _scratch / _full"))
     cfg = params.hand_vla
-    if args.variant not in cfg.variants:
-        raise ConfigError(f"hand_vla: variant {args.variant!r} is not in params hand_vla.variants {list(cfg.variants)}")
-    tactile, init, sft = cfg.variant(args.variant)
-    torch.set_num_threads(cfg.torch_threads)
-    layout = base_layout(paths.BASE_MODEL_PRETRAINED) if init == "base" else {}
-    policy = DexVLAConfig(
-        cameras=None, tactile=tactile,  # None: the dataset's cameras, its one wrist camera
-        optimizer_lr=cfg.lr, scheduler_decay_steps=cfg.steps, freeze_vision=sft, train_autocast="auto" if sft else "off",
-        device="cpu", **layout,
-    )  # fmt: skip
     out = paths.hand_vla_model(args.variant)
-    result = train(
-        policy, paths.HAND_VLA_FEATURES.root, out, steps=cfg.steps, batch_size=cfg.batch_size,
-        seed=derive_seed(params.seed, "hand_vla"), val_episodes=cfg.val_episodes, log_every=cfg.eval_every,
-        val_max_batches=None, keep="best_val", tactile_encoder=paths.TACTILE_AE_MODEL, repo_id=paths.HAND_VLA_FEATURES.repo_id,
-        init_from=paths.BASE_MODEL_PRETRAINED if init == "base" else None,
-    )  # fmt: skip
+    result, init, sft, layout = train_hand_vla(params, args.variant, out)
+    tactile = cfg.variant(args.variant)[0]
     summary = json.loads((result.out_dir / "train_summary.json").read_text())
     curve = read_curve(result.out_dir / CURVE_FILE, result.steps)
     write_curve(paths.hand_vla_train_curve(args.variant), curve, CURVE_COLUMNS)

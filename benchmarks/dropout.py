@@ -1,0 +1,112 @@
+"""The dropout study of the hand VLA's SFT -> reports/bench/dropout.json.
+
+Dropout (DexVLAConfig.dropout, 0.05 in attention, MLPs and residuals) is about a third of every VLA
+training step on this CPU (docs/dag_budget.md). Whether it can go is a modelling question, so this
+trains one `hand_vla` variant again exactly as the stage does (pipeline/policies/hand_vla.py: same
+data, seed, steps and best-validation selection) but with `--dropout`, and measures:
+- speed: `--speed-steps` SFT steps with the stage's dropout and with `--dropout`, alternating, two
+  rounds, in this process (compute samples/s: the same machine spell for both);
+- validation: the kept step's validation loss, beside the committed variant's;
+- closed loop: hand_vla_eval's whole plan (its committed protocols and seeds), paired trial by trial
+  with the committed variant's rows in reports/hand_vla/report.json: Wilson 95 % intervals and
+  McNemar's exact test per protocol and split. Every closed-loop figure depends on the simulated
+  handheld operator (a model of a person).
+
+Run by hand in a full-size checkout after `dvc repro hand_vla_eval` (~20 min on this 2-core kind):
+
+    python -m benchmarks.dropout --variant force_spatial --dropout 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from benchmarks.probe import machine_probe_us
+from pipeline import paths
+from pipeline.artifacts import json_default
+from pipeline.eval.hand_vla import contenders, evaluate
+from pipeline.eval.hand_vla_plan import plan_trials
+from pipeline.eval.stats import paired_comparison, rate_summary
+from pipeline.parallel import worker_count
+from pipeline.params import load_params
+from pipeline.policies.dexvla import DexVLAConfig
+from pipeline.policies.hand_vla import train_hand_vla
+from pipeline.sim.objects import load_catalog
+
+OUT = "reports/bench/dropout.json"
+STAGE_DROPOUT = DexVLAConfig.__dataclass_fields__["dropout"].default
+
+
+def speed(params: Any, variant: str, dropout: float, steps: int, workdir: Path) -> list[dict[str, Any]]:
+    """Compute samples/s of `steps` SFT steps with the stage's dropout and with `dropout`, alternating, two rounds."""
+    rows = []
+    for rnd in range(2):
+        for p in (STAGE_DROPOUT, dropout):
+            r, *_ = train_hand_vla(params, variant, workdir / f"speed_{p}_{rnd}", dropout=p, steps=steps, log_every=steps,
+                                   val_max_batches=1, keep="last", progress=False)  # fmt: skip
+            rows.append({"round": rnd, "dropout": p, "compute_samples_per_s": round(r.compute_samples_per_s, 1)})
+    return rows
+
+
+def closed_loop(params: Any, variant: str, label: str, checkpoint: Path, workers: int, staging: Path) -> dict[str, Any]:
+    """The whole hand_vla_eval plan for the retrained checkpoint, paired with the committed variant's rows."""
+    cfg = params.hand_vla_eval
+    plan = plan_trials(cfg, load_catalog(paths.CATALOG), params.seed, params.hand_demos.ranges("operator"))
+    committed = next(c for c in contenders(params.hand_vla.variants) if c.name == f"vla_{variant}")
+    ours = dataclasses.replace(committed, label=label, options={**committed.options, "path": checkpoint})
+    rows = evaluate(params.sim, Path(paths.CATALOG), params.hand_demos, cfg, plan["clutter"] + plan["occlusion"], [ours], workers, staging)
+    theirs = [r for r in json.loads(Path(paths.HAND_VLA_EVAL.report).read_text())["trials"] if r["policy"] == committed.name]
+    out = {}
+    for protocol, split in sorted({(r["protocol"], r["split"]) for r in rows}):
+        pick = lambda rs: {(r["protocol"], r["split"], r["trial"]): bool(r["success"]) for r in rs if (r["protocol"], r["split"]) == (protocol, split)}  # noqa: E731
+        a, b = pick(theirs), pick(rows)
+        out[f"{protocol}/{split}"] = {"committed": rate_summary(sum(a.values()), len(a)), "retrained": rate_summary(sum(b.values()), len(b)),
+                                      "mcnemar": paired_comparison(a, b)}  # fmt: skip
+    return out
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--variant", default="force_spatial", help="a hand_vla variant (default force_spatial)")
+    ap.add_argument("--dropout", type=float, default=0.0, help="the dropout to train with instead of the stage's (default 0)")
+    ap.add_argument("--speed-steps", type=int, default=300, help="SFT steps per speed run (default 300)")
+    ap.add_argument("--workers", type=int, default=0, help="evaluation workers (0: one per core)")
+    ap.add_argument("--out", default=OUT)
+    args = ap.parse_args(argv)
+    params = load_params(args.params)
+    t0, probe = time.perf_counter(), machine_probe_us()
+    with tempfile.TemporaryDirectory(prefix="dexcopilot_dropout_") as tmp:
+        work = Path(tmp)
+        trained, *_ = train_hand_vla(params, args.variant, work / "model", dropout=args.dropout)
+        summary = json.loads((trained.out_dir / "train_summary.json").read_text())
+        committed = json.loads(Path(paths.hand_vla_train_reports(args.variant).report).read_text())
+        loop = closed_loop(params, args.variant, f"vla_{args.variant}_dropout_{args.dropout:g}", trained.out_dir / "pretrained_model",
+                           worker_count(args.workers), work / "staging")  # fmt: skip
+        rates = speed(params, args.variant, args.dropout, args.speed_steps, work)
+    by = {p: [r["compute_samples_per_s"] for r in rates if r["dropout"] == p] for p in (STAGE_DROPOUT, args.dropout)}
+    report = {
+        "variant": args.variant, "stage_dropout": STAGE_DROPOUT, "dropout": args.dropout,
+        "validation": {"committed": {"val_loss": committed["val_loss"], "kept_step": committed["kept_step"]},
+                       "retrained": {"val_loss": trained.val_loss, "kept_step": summary["kept_step"]}},
+        "closed_loop": loop,
+        "speed": {"runs": rates, "steps_per_run": args.speed_steps,
+                  "ratio_of_medians": round(statistics.median(by[args.dropout]) / statistics.median(by[STAGE_DROPOUT]), 2)},
+        "note": "closed-loop success on the simulated handheld operator model, hand_vla_eval's plan and seeds; speed alternating in one process",
+        "machine": {"probe_us": probe, "probe_us_after": machine_probe_us()}, "wall_time_s": round(time.perf_counter() - t0, 1),
+    }  # fmt: skip
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(report, indent=2, default=json_default) + "\n")
+    print(json.dumps({k: report[k] for k in ("validation", "speed")}, indent=1, default=json_default))
+    return report
+
+
+if __name__ == "__main__":
+    main()
