@@ -73,6 +73,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
@@ -125,6 +126,7 @@ stages:
       - pipeline/config.py
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/read.py
@@ -166,6 +168,7 @@ stages:
       - pipeline/config.py
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/read.py
@@ -210,6 +213,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
@@ -269,6 +273,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
@@ -324,6 +329,7 @@ stages:
       - pipeline/data/__init__.py
       - pipeline/data/derive.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/schema.py
@@ -361,6 +367,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
@@ -468,6 +475,7 @@ stages:
       - pipeline/data/__init__.py
       - pipeline/data/derive.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/read.py
@@ -532,6 +540,7 @@ stages:
     do:
       cmd: python -m stages.hand_vla ${item}
       deps:
+        - pipeline/data/hf_features.py
         - pipeline/data/read.py
         - pipeline/policies/pretrain.py
         - pipeline/sim/ur3e_constants.py
@@ -595,6 +604,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
@@ -652,6 +662,7 @@ stages:
       - data/objects/catalog.parquet
       - models/hand_vla
       - models/lstm_hand/policy.pt
+      - pipeline/data/hf_features.py
       - reports/hand_vla/report.json
       - pipeline/__init__.py
       - pipeline/artifacts.py
@@ -760,6 +771,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/mcap_convert.py
@@ -856,6 +868,7 @@ stages:
   bench_policy:
     cmd: python -m benchmarks.policy
     deps:
+      - pipeline/data/hf_features.py
       - pipeline/data/read.py
       - pipeline/params.py
       - benchmarks/__init__.py
@@ -913,6 +926,7 @@ stages:
       - pipeline/control
       - pipeline/data/__init__.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/publish.py
@@ -1015,6 +1029,7 @@ stages:
       - pipeline/data/__init__.py
       - pipeline/data/derive.py
       - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
       - pipeline/data/read.py

@@ -24,6 +24,7 @@ from typing import Any
 
 from pipeline.artifacts import json_default
 from pipeline.data.episodes import EpisodeStore
+from pipeline.data.hf_features import linear_features
 from pipeline.data.schema import DatasetSchema, Source
 from pipeline.errors import DatasetError
 
@@ -33,6 +34,7 @@ CARD = "README.md"
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
+@linear_features()  # LeRobot's dataset opens and copies of Features: same objects, linear time
 def write_lerobot_dataset(
     store: EpisodeStore,
     out_root: str | Path,

@@ -7,11 +7,13 @@ import os
 from pathlib import Path
 from typing import Any
 
+from pipeline.data.hf_features import linear_features
 from pipeline.data.lerobot_writer import EPISODES_META
 from pipeline.errors import DatasetError
 from pipeline.paths import DatasetPaths
 
 
+@linear_features()
 def open_dataset(paths: DatasetPaths) -> Any:
     """The `LeRobotDataset` a previous stage wrote, offline, decoded with PyAV. A dataset that does
     not load is a DatasetError naming the damaged file (a parquet file cut short, say) and the fix."""

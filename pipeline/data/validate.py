@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.data.episodes import EpisodeMeta
+from pipeline.data.hf_features import linear_features
 from pipeline.data.lerobot_writer import DATASET_META, EPISODES_META, episode_summary
 from pipeline.data.schema import PROVENANCE_PREFIX, DatasetSchema, FeatureSpec, Source
 from pipeline.errors import DatasetError
@@ -23,6 +24,7 @@ TIMESTAMP_TOLERANCE_S = 1e-4  # LeRobot's own default `tolerance_s`
 STAT_KEYS = ("mean", "std", "min", "max")
 
 
+@linear_features()
 def validate_dataset(root: str | Path, repo_id: str, schema: DatasetSchema, fps: int | None = None) -> dict[str, Any]:
     """Check the LeRobot dataset at `root` against `schema`; return its summary.
 

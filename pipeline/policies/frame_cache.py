@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from pipeline.data.hf_features import linear_features
 from pipeline.data.read import camera_keys
 from pipeline.errors import DatasetError
 
@@ -80,6 +81,7 @@ class FrameCache:
         return self.arrays[key]
 
     @classmethod
+    @linear_features()
     def open(
         cls,
         root: str | Path,

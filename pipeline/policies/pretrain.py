@@ -39,6 +39,7 @@ from lerobot.utils.feature_utils import dataset_to_policy_features
 from lerobot.utils.random_utils import set_seed
 
 from pipeline.artifacts import write_curve, write_json
+from pipeline.data.hf_features import linear_features
 from pipeline.data.schema import ACTION, ARM_PREFIX, HAND_PREFIX, OBS_STATE
 from pipeline.errors import ConfigError
 from pipeline.policies.dexvla import DexVLAConfig, DexVLAPolicy
@@ -116,6 +117,7 @@ def _embodiment(root: str | Path, repo_id: str, base: DexVLAConfig) -> Embodimen
     return Embodiment(root, repo_id, meta, layout_offset(action_names), int(features[ACTION].shape[0]), cameras, cfg)
 
 
+@linear_features()
 def pretrain(
     policy_config: DexVLAConfig, datasets: Sequence[tuple[str | Path, str]], out_dir: str | Path, *, steps: int,
     batch_size: int = 32, seed: int = 0, val_fraction: float = 0.1, log_every: int | None = None,

@@ -28,6 +28,7 @@ from safetensors.torch import load_model
 
 import pipeline.policies.dexvla  # noqa: F401  (registers the dexvla policy type)
 from pipeline.artifacts import read_curve, write_curve, write_json
+from pipeline.data.hf_features import linear_features
 from pipeline.data.read import camera_keys
 from pipeline.data.schema import OBS_TACTILE_LATENT
 from pipeline.errors import ConfigError
@@ -185,6 +186,7 @@ def _save(policy: PreTrainedPolicy, pre: Any, post: Any, directory: Path) -> Non
     post.save_pretrained(directory)
 
 
+@linear_features()  # every dataset open below: the same Features in linear time
 def train(
     policy_config: PreTrainedConfig,
     dataset: LeRobotDataset | str | Path,

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
+from pipeline.data.hf_features import linear_features
 from pipeline.data.schema import ACTION, OBS_STATE, OBS_TACTILE_FORCE, OBS_TACTILE_LATENT, OBS_TACTILE_RAW
 
 from .features import camera_key
@@ -125,6 +126,7 @@ def episodes(
         yield TASKS[ep % len(TASKS)], {k: np.stack([r[k] for r in rows]) for k in rows[0]}
 
 
+@linear_features()
 def build(
     root: str | Path,
     *,
@@ -155,6 +157,7 @@ def build(
     return LeRobotDataset(repo_id, root=root, video_backend="pyav")
 
 
+@linear_features()
 def build_video(
     root: str | Path,
     *,
