@@ -8,8 +8,9 @@ data, seed, steps and best-validation selection) but with `--dropout`, and measu
   rounds, in this process (compute samples/s: the same machine spell for both);
 - validation: the kept step's validation loss, beside the committed variant's;
 - closed loop: hand_vla_eval's whole plan (its committed protocols and seeds), paired trial by trial
-  with the committed variant's rows in reports/hand_vla/report.json: Wilson 95 % intervals and
-  McNemar's exact test per protocol and split. Every closed-loop figure depends on the simulated
+  with the committed variant's rows in reports/hand_vla/report.json, or (`--baseline retrained`) with
+  the variant retrained here with the stage's dropout, evaluated in the same run: Wilson 95 %
+  intervals and McNemar's exact test per protocol and split. Every closed-loop figure depends on the simulated
   handheld operator (a model of a person).
 
 Run by hand in a full-size checkout after `dvc repro hand_vla_eval` (~20 min on this 2-core kind):
@@ -55,19 +56,27 @@ def speed(params: Any, variant: str, dropout: float, steps: int, workdir: Path) 
     return rows
 
 
-def closed_loop(params: Any, variant: str, label: str, checkpoint: Path, workers: int, staging: Path) -> dict[str, Any]:
-    """The whole hand_vla_eval plan for the retrained checkpoint, paired with the committed variant's rows."""
+def closed_loop(params: Any, variant: str, models: dict[str, Path], workers: int, staging: Path) -> dict[str, list[dict[str, Any]]]:
+    """hand_vla_eval's whole plan for each retrained checkpoint (label -> pretrained_model), in one parallel evaluation."""
     cfg = params.hand_vla_eval
     plan = plan_trials(cfg, load_catalog(paths.CATALOG), params.seed, params.hand_demos.ranges("operator"))
-    committed = next(c for c in contenders(params.hand_vla.variants) if c.name == f"vla_{variant}")
-    ours = dataclasses.replace(committed, label=label, options={**committed.options, "path": checkpoint})
-    rows = evaluate(params.sim, Path(paths.CATALOG), params.hand_demos, cfg, plan["clutter"] + plan["occlusion"], [ours], workers, staging)
-    theirs = [r for r in json.loads(Path(paths.HAND_VLA_EVAL.report).read_text())["trials"] if r["policy"] == committed.name]
+    committed = _committed_contender(params, variant)
+    ours = [dataclasses.replace(committed, label=label, options={**committed.options, "path": path}) for label, path in models.items()]
+    rows = evaluate(params.sim, Path(paths.CATALOG), params.hand_demos, cfg, plan["clutter"] + plan["occlusion"], ours, workers, staging)
+    return {c.name: [r for r in rows if r["policy"] == c.name] for c in ours}
+
+
+def _committed_contender(params: Any, variant: str) -> Any:
+    return next(c for c in contenders(params.hand_vla.variants) if c.name == f"vla_{variant}")
+
+
+def paired(reference: list[dict[str, Any]], rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per protocol and split: both success rates (Wilson) and McNemar's exact test, trial by trial (same seeds)."""
     out = {}
     for protocol, split in sorted({(r["protocol"], r["split"]) for r in rows}):
         pick = lambda rs: {(r["protocol"], r["split"], r["trial"]): bool(r["success"]) for r in rs if (r["protocol"], r["split"]) == (protocol, split)}  # noqa: E731
-        a, b = pick(theirs), pick(rows)
-        out[f"{protocol}/{split}"] = {"committed": rate_summary(sum(a.values()), len(a)), "retrained": rate_summary(sum(b.values()), len(b)),
+        a, b = pick(reference), pick(rows)
+        out[f"{protocol}/{split}"] = {"reference": rate_summary(sum(a.values()), len(a)), "retrained": rate_summary(sum(b.values()), len(b)),
                                       "mcnemar": paired_comparison(a, b)}  # fmt: skip
     return out
 
@@ -79,27 +88,46 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--dropout", type=float, default=0.0, help="the dropout to train with instead of the stage's (default 0)")
     ap.add_argument("--speed-steps", type=int, default=300, help="SFT steps per speed run (default 300)")
     ap.add_argument("--workers", type=int, default=0, help="evaluation workers (0: one per core)")
+    ap.add_argument("--baseline", choices=("committed", "retrained"), default="committed",
+                    help="what the retrained variant is paired with: the committed variant's rows in reports/hand_vla/report.json "
+                         "(needs the committed upstream models), or the variant retrained here with the stage's dropout "
+                         "(both from this checkout's base model: use it when the upstream was re-run on another CPU model)")  # fmt: skip
     ap.add_argument("--out", default=OUT)
     args = ap.parse_args(argv)
+    if args.baseline == "retrained" and args.dropout == STAGE_DROPOUT:
+        ap.error(f"--dropout {args.dropout:g} is the stage's own: nothing to compare with --baseline retrained")
     params = load_params(args.params)
     t0, probe = time.perf_counter(), machine_probe_us()
+    label = f"vla_{args.variant}_dropout_{args.dropout:g}"
+    base_label = f"vla_{args.variant}_dropout_{STAGE_DROPOUT:g}"
+    committed = json.loads(Path(paths.hand_vla_train_reports(args.variant).report).read_text())
+    validation = {"committed": {"val_loss": committed["val_loss"], "kept_step": committed["kept_step"]}}
     with tempfile.TemporaryDirectory(prefix="dexcopilot_dropout_") as tmp:
         work = Path(tmp)
-        trained, *_ = train_hand_vla(params, args.variant, work / "model", dropout=args.dropout)
-        summary = json.loads((trained.out_dir / "train_summary.json").read_text())
-        committed = json.loads(Path(paths.hand_vla_train_reports(args.variant).report).read_text())
-        loop = closed_loop(params, args.variant, f"vla_{args.variant}_dropout_{args.dropout:g}", trained.out_dir / "pretrained_model",
-                           worker_count(args.workers), work / "staging")  # fmt: skip
+        runs = {label: args.dropout} | ({base_label: STAGE_DROPOUT} if args.baseline == "retrained" else {})
+        models = {}
+        for name, p in runs.items():
+            trained, *_ = train_hand_vla(params, args.variant, work / name, dropout=p)
+            kept = json.loads((trained.out_dir / "train_summary.json").read_text())["kept_step"]
+            validation["retrained" if name == label else "baseline_retrained"] = {"val_loss": trained.val_loss, "kept_step": kept}
+            models[name] = trained.out_dir / "pretrained_model"
+        rows = closed_loop(params, args.variant, models, worker_count(args.workers), work / "staging")
+        if args.baseline == "retrained":
+            reference = rows[base_label]
+        else:
+            name = _committed_contender(params, args.variant).name
+            reference = [r for r in json.loads(Path(paths.HAND_VLA_EVAL.report).read_text())["trials"] if r["policy"] == name]
+        loop = paired(reference, rows[label])
         rates = speed(params, args.variant, args.dropout, args.speed_steps, work)
     by = {p: [r["compute_samples_per_s"] for r in rates if r["dropout"] == p] for p in (STAGE_DROPOUT, args.dropout)}
     report = {
-        "variant": args.variant, "stage_dropout": STAGE_DROPOUT, "dropout": args.dropout,
-        "validation": {"committed": {"val_loss": committed["val_loss"], "kept_step": committed["kept_step"]},
-                       "retrained": {"val_loss": trained.val_loss, "kept_step": summary["kept_step"]}},
-        "closed_loop": loop,
+        "variant": args.variant, "stage_dropout": STAGE_DROPOUT, "dropout": args.dropout, "baseline": args.baseline,
+        "validation": validation, "closed_loop": loop,
         "speed": {"runs": rates, "steps_per_run": args.speed_steps,
                   "ratio_of_medians": round(statistics.median(by[args.dropout]) / statistics.median(by[STAGE_DROPOUT]), 2)},
-        "note": "closed-loop success on the simulated handheld operator model, hand_vla_eval's plan and seeds; speed alternating in one process",
+        "note": "closed-loop success on the simulated handheld operator model, hand_vla_eval's plan and seeds; reference = "
+                + ("the variant retrained here with the stage's dropout" if args.baseline == "retrained" else "the committed variant's rows")
+                + "; speed alternating in one process",
         "machine": {"probe_us": probe, "probe_us_after": machine_probe_us()}, "wall_time_s": round(time.perf_counter() - t0, 1),
     }  # fmt: skip
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
