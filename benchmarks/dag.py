@@ -3,8 +3,9 @@ every stage and benchmark stamps on its report, their total, and the machine pro
 
 A stage `dvc repro` skipped (cached) keeps the report, and so the time, of the run that last made it:
 after a full `dvc repro` on a fresh clone every figure is of that run. DVC's own work between stages
-is not counted: about 4-5 s per stage on this machine kind (measured on the smoke DAG, 108 s over its 24
-stages; most of it re-reading and re-writing the whole dvc.lock round-trip after every stage; docs/dag_budget.md).
+is not counted: about 2-5 s per stage on this machine kind (measured on the smoke DAG: 108 s over its 24
+stages on a slow spell, ~67 s over 26 on a fast one; most of it re-reading and re-writing the whole
+dvc.lock round-trip after every stage; docs/dag_budget.md).
 """
 
 from __future__ import annotations
