@@ -32,6 +32,7 @@ from typing import Any
 from benchmarks.probe import machine_probe_us
 from pipeline import paths
 from pipeline.artifacts import json_default
+from pipeline.errors import exit_on_error
 from pipeline.eval.hand_vla import contenders, evaluate
 from pipeline.eval.hand_vla_plan import plan_trials
 from pipeline.eval.stats import paired_comparison, rate_summary
@@ -39,6 +40,7 @@ from pipeline.parallel import worker_count
 from pipeline.params import load_params
 from pipeline.policies.dexvla import DexVLAConfig
 from pipeline.policies.hand_vla import train_hand_vla
+from pipeline.reports.success import group
 from pipeline.sim.objects import load_catalog
 
 OUT = "reports/bench/dropout.json"
@@ -72,10 +74,11 @@ def _committed_contender(params: Any, variant: str) -> Any:
 
 def paired(reference: list[dict[str, Any]], rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Per protocol and split: both success rates (Wilson) and McNemar's exact test, trial by trial (same seeds)."""
+    by_split = lambda rs: group(rs, lambda r: (r["protocol"], r["split"]))  # noqa: E731
+    ref, ours = by_split(reference), by_split(rows)
     out = {}
-    for protocol, split in sorted({(r["protocol"], r["split"]) for r in rows}):
-        pick = lambda rs: {(r["protocol"], r["split"], r["trial"]): bool(r["success"]) for r in rs if (r["protocol"], r["split"]) == (protocol, split)}  # noqa: E731
-        a, b = pick(reference), pick(rows)
+    for protocol, split in sorted(ours):
+        a, b = ({r["trial"]: bool(r["success"]) for r in rs.get((protocol, split), [])} for rs in (ref, ours))
         out[f"{protocol}/{split}"] = {"reference": rate_summary(sum(a.values()), len(a)), "retrained": rate_summary(sum(b.values()), len(b)),
                                       "mcnemar": paired_comparison(a, b)}  # fmt: skip
     return out
@@ -137,4 +140,4 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_error(main)

@@ -33,10 +33,10 @@ def weld_solver(hand: str) -> tuple[np.ndarray, np.ndarray]:
     return m.eq_solref[weld].copy(), m.eq_solimp[weld].copy()
 
 
-def impedance(r: np.ndarray, solimp: np.ndarray) -> np.ndarray:
+def impedance(r: np.ndarray, solimp: tuple[float, ...]) -> np.ndarray:
     """MuJoCo's constraint impedance d(r) per row: dmin at r = 0 to dmax at |r| >= width, along a
-    power sigmoid with its midpoint at `mid` (solimp = dmin, dmax, width, mid, power)."""
-    dmin, dmax, width, mid, power = solimp if isinstance(solimp, tuple) else (float(v) for v in solimp)
+    power sigmoid with its midpoint at `mid` (solimp = dmin, dmax, width, mid, power, as floats)."""
+    dmin, dmax, width, mid, power = solimp
     x = np.clip(np.abs(r) / width, 0.0, 1.0)
     y = np.where(x <= mid, x**power / mid ** (power - 1), 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1))
     return dmin + y * (dmax - dmin)
