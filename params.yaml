@@ -141,6 +141,7 @@ hand_vla:                 # DexGrasp-VLA: one model per variant (dvc foreach), s
   val_episodes: 17          # held-out episodes (10 %); the best validation loss is kept
   eval_every: 100           # steps between validations
   freeze_vision: true       # the SFT path: the base's camera encoder frozen, its image tokens cached (init base only)
+  dropout: 0.0              # in attention, MLPs and residuals (DexVLA's default 0.05 costs a third of a step and bought nothing: reports/bench/dropout.json)
   torch_threads: 2
 
 hand_vla_eval:            # the evaluation plan of DexGrasp-VLA (docs/hand_vla_eval.md), fixed before any result

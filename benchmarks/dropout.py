@@ -1,7 +1,8 @@
 """The dropout study of the hand VLA's SFT -> reports/bench/dropout.json.
 
-Dropout (DexVLAConfig.dropout, 0.05 in attention, MLPs and residuals) is about a third of every VLA
-training step on this CPU (docs/dag_budget.md). Whether it can go is a modelling question, so this
+Dropout (DexVLAConfig.dropout, 0.05 by default in attention, MLPs and residuals) was about a third of
+every VLA training step on this CPU (docs/dag_budget.md). Whether it can go is a modelling question: this
+study measured it (dropout 0 against 0.05), and the stage now takes params `hand_vla.dropout` (0). It
 trains one `hand_vla` variant again exactly as the stage does (pipeline/policies/hand_vla.py: same
 data, seed, steps and best-validation selection) but with `--dropout`, and measures:
 - speed: `--speed-steps` SFT steps with the stage's dropout and with `--dropout`, alternating, two
@@ -15,7 +16,7 @@ data, seed, steps and best-validation selection) but with `--dropout`, and measu
 
 Run by hand in a full-size checkout after `dvc repro hand_vla_eval` (~20 min on this 2-core kind):
 
-    python -m benchmarks.dropout --variant force_spatial --dropout 0
+    python -m benchmarks.dropout --variant force_spatial --dropout 0.05 --baseline retrained
 """
 
 from __future__ import annotations
@@ -44,14 +45,14 @@ from pipeline.reports.success import group
 from pipeline.sim.objects import load_catalog
 
 OUT = "reports/bench/dropout.json"
-STAGE_DROPOUT = DexVLAConfig.__dataclass_fields__["dropout"].default
+LIBRARY_DROPOUT = DexVLAConfig.__dataclass_fields__["dropout"].default  # DexVLA's own default
 
 
 def speed(params: Any, variant: str, dropout: float, steps: int, workdir: Path) -> list[dict[str, Any]]:
     """Compute samples/s of `steps` SFT steps with the stage's dropout and with `dropout`, alternating, two rounds."""
     rows = []
     for rnd in range(2):
-        for p in (STAGE_DROPOUT, dropout):
+        for p in (params.hand_vla.dropout, dropout):
             r, *_ = train_hand_vla(params, variant, workdir / f"speed_{p}_{rnd}", dropout=p, steps=steps, log_every=steps,
                                    val_max_batches=1, keep="last", progress=False)  # fmt: skip
             rows.append({"round": rnd, "dropout": p, "compute_samples_per_s": round(r.compute_samples_per_s, 1)})
@@ -88,7 +89,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--params", default="params.yaml")
     ap.add_argument("--variant", default="force_spatial", help="a hand_vla variant (default force_spatial)")
-    ap.add_argument("--dropout", type=float, default=0.0, help="the dropout to train with instead of the stage's (default 0)")
+    ap.add_argument("--dropout", type=float, default=LIBRARY_DROPOUT,
+                    help=f"the dropout to train with instead of the stage's params hand_vla.dropout (default {LIBRARY_DROPOUT:g}, DexVLA's own)")
     ap.add_argument("--speed-steps", type=int, default=300, help="SFT steps per speed run (default 300)")
     ap.add_argument("--workers", type=int, default=0, help="evaluation workers (0: one per core)")
     ap.add_argument("--baseline", choices=("committed", "retrained"), default="committed",
@@ -97,17 +99,18 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                          "(both from this checkout's base model: use it when the upstream was re-run on another CPU model)")  # fmt: skip
     ap.add_argument("--out", default=OUT)
     args = ap.parse_args(argv)
-    if args.baseline == "retrained" and args.dropout == STAGE_DROPOUT:
-        ap.error(f"--dropout {args.dropout:g} is the stage's own: nothing to compare with --baseline retrained")
     params = load_params(args.params)
+    stage_dropout = params.hand_vla.dropout
+    if args.baseline == "retrained" and args.dropout == stage_dropout:
+        ap.error(f"--dropout {args.dropout:g} is the stage's own (params hand_vla.dropout): nothing to compare with --baseline retrained")
     t0, probe = time.perf_counter(), machine_probe_us()
     label = f"vla_{args.variant}_dropout_{args.dropout:g}"
-    base_label = f"vla_{args.variant}_dropout_{STAGE_DROPOUT:g}"
+    base_label = f"vla_{args.variant}_dropout_{stage_dropout:g}"
     committed = json.loads(Path(paths.hand_vla_train_reports(args.variant).report).read_text())
     validation = {"committed": {"val_loss": committed["val_loss"], "kept_step": committed["kept_step"]}}
     with tempfile.TemporaryDirectory(prefix="dexcopilot_dropout_") as tmp:
         work = Path(tmp)
-        runs = {label: args.dropout} | ({base_label: STAGE_DROPOUT} if args.baseline == "retrained" else {})
+        runs = {label: args.dropout} | ({base_label: stage_dropout} if args.baseline == "retrained" else {})
         models = {}
         for name, p in runs.items():
             trained, *_ = train_hand_vla(params, args.variant, work / name, dropout=p)
@@ -122,12 +125,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             reference = [r for r in json.loads(Path(paths.HAND_VLA_EVAL.report).read_text())["trials"] if r["policy"] == name]
         loop = paired(reference, rows[label])
         rates = speed(params, args.variant, args.dropout, args.speed_steps, work)
-    by = {p: [r["compute_samples_per_s"] for r in rates if r["dropout"] == p] for p in (STAGE_DROPOUT, args.dropout)}
+    by = {p: [r["compute_samples_per_s"] for r in rates if r["dropout"] == p] for p in (stage_dropout, args.dropout)}
     report = {
-        "variant": args.variant, "stage_dropout": STAGE_DROPOUT, "dropout": args.dropout, "baseline": args.baseline,
+        "variant": args.variant, "stage_dropout": stage_dropout, "dropout": args.dropout, "baseline": args.baseline,
         "validation": validation, "closed_loop": loop,
         "speed": {"runs": rates, "steps_per_run": args.speed_steps,
-                  "ratio_of_medians": round(statistics.median(by[args.dropout]) / statistics.median(by[STAGE_DROPOUT]), 2)},
+                  "ratio_of_medians": round(statistics.median(by[args.dropout]) / statistics.median(by[stage_dropout]), 2)},
         "note": "closed-loop success on the simulated handheld operator model, hand_vla_eval's plan and seeds; reference = "
                 + ("the variant retrained here with the stage's dropout" if args.baseline == "retrained" else "the committed variant's rows")
                 + "; speed alternating in one process",

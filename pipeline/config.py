@@ -413,7 +413,9 @@ class HandVLAConfig:
     Suffixes, for the comparisons at the same steps and batch: `_scratch` (force_spatial_scratch) trains
     that input from random weights whatever `init` says; `_full` fine-tunes it from the base with
     everything trainable in fp32 (full fine-tuning, against which the SFT path is measured).
-    The policy's sizes are DexVLAConfig's defaults (docs/policy.md).
+    The policy's sizes are DexVLAConfig's defaults (docs/policy.md); `dropout` replaces its 0.05 in every
+    variant (0: measured no different in success or validation loss and 1.2-1.6x faster per step,
+    reports/bench/dropout.json, docs/dag_budget.md).
     """
 
     variants: tuple[str, ...] = ("none", "force", "force_spatial", "force_spatial_scratch", "force_spatial_full")
@@ -424,6 +426,7 @@ class HandVLAConfig:
     val_episodes: int = 17
     eval_every: int = 100
     freeze_vision: bool = True
+    dropout: float = 0.0
     torch_threads: int = 2
 
     def __post_init__(self) -> None:
@@ -433,6 +436,7 @@ class HandVLAConfig:
         _check(len(set(self.variants)) == len(self.variants), "hand_vla.variants", "must not repeat", self.variants)
         _check(self.steps >= 1 and self.batch_size >= 1 and self.eval_every >= 1, "hand_vla.steps/batch_size/eval_every", "must be >= 1",
                (self.steps, self.batch_size, self.eval_every))  # fmt: skip
+        _check(0.0 <= self.dropout < 1.0, "hand_vla.dropout", "must be in [0, 1)", self.dropout)
         _check(self.val_episodes >= 1, "hand_vla.val_episodes", "must be >= 1 (the selection rule needs held-out episodes)", self.val_episodes)
         _check(not (self.freeze_vision and self.init == "scratch"), "hand_vla.freeze_vision",
                "a frozen random vision encoder learns nothing: use it with init: base", self.freeze_vision)  # fmt: skip

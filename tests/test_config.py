@@ -78,3 +78,17 @@ def test_stage_reports_a_bad_params_file_and_writes_nothing(tmp_path):
     assert run.returncode != 0
     assert "key 'objects.n_unseen': expected int, got 'thirty'" in run.stderr
     assert not any(out.iterdir())
+
+
+def test_hand_vla_dropout_reaches_the_policy_config(tmp_path):
+    from pipeline.policies.hand_vla import hand_vla_config
+
+    raw = _defaults()
+    raw["hand_vla"]["dropout"] = 0.1
+    params = load_params(_write(tmp_path, raw))
+    config, init, sft, _ = hand_vla_config(params, "force_spatial_scratch")  # scratch: no base model needed
+    assert (config.dropout, init, sft) == (0.1, "scratch", False)
+    assert hand_vla_config(params, "force_spatial_scratch", dropout=0.0)[0].dropout == 0.0  # a study's override wins
+    raw["hand_vla"]["dropout"] = 1.0
+    with pytest.raises(ConfigError, match=r"hand_vla.dropout"):
+        load_params(_write(tmp_path, raw))

@@ -18,7 +18,7 @@ from pipeline.seeding import derive_seed
 
 def hand_vla_config(params: Params, variant: str, dropout: float | None = None) -> tuple[DexVLAConfig, str, bool, dict]:
     """(policy config, init, SFT path, layout) of `variant` from params' `hand_vla` section; `dropout`
-    replaces DexVLAConfig's default (0.05) for a study (the stage keeps the default)."""
+    replaces the section's `dropout` for a study."""
     cfg = params.hand_vla
     if variant not in cfg.variants:
         raise ConfigError(f"hand_vla: variant {variant!r} is not in params hand_vla.variants {list(cfg.variants)}")
@@ -27,7 +27,7 @@ def hand_vla_config(params: Params, variant: str, dropout: float | None = None) 
     policy = DexVLAConfig(
         cameras=None, tactile=tactile,  # None: the dataset's cameras, its one wrist camera
         optimizer_lr=cfg.lr, scheduler_decay_steps=cfg.steps, freeze_vision=sft, train_autocast="auto" if sft else "off",
-        device="cpu", **layout, **({} if dropout is None else {"dropout": dropout}),
+        device="cpu", dropout=cfg.dropout if dropout is None else dropout, **layout,
     )  # fmt: skip
     return policy, init, sft, layout
 
