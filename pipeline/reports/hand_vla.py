@@ -66,6 +66,14 @@ def headline(report: dict[str, Any]) -> tuple[str, ...]:
     return tuple(k for k in keys if k.split(".")[0] in report)
 
 
+def _label(policy: str, triggered: bool) -> str:
+    """A bar's label: a comparison variant's suffix on a line of its own (the long names overlap), (trigger) likewise."""
+    for suffix, what in ((SCRATCH_SUFFIX, "from scratch"), (FULL_SUFFIX, "full fine-tune")):
+        if policy.endswith(suffix):
+            return f"{policy.removesuffix(suffix)}\n({what})"
+    return policy + ("\n(trigger)" if triggered else "")
+
+
 def plot(report: dict[str, Any], path: str | Path) -> Path:
     """Success with Wilson 95 % intervals, policy by policy, one panel per protocol (clutter by split too)."""
     policies = list(report["policies"])
@@ -73,8 +81,7 @@ def plot(report: dict[str, Any], path: str | Path) -> Path:
     fig, axes = figure(len(protocols), 1.1 * len(policies) + 2.5, 3.8)
     for ax, protocol in zip(axes, protocols):
         success = report[protocol]["success"]
-        label = lambda p: p + ("\n(trigger)" if report["policies"][p]["triggered"] else "")  # noqa: E731
-        bar_chart(ax, {label(p): success[p] for p in policies})
+        bar_chart(ax, {_label(p, report["policies"][p]["triggered"]): success[p] for p in policies})
         n = report[protocol]["trials_per_policy"]
         ax.set_title(f"{protocol} ({n} paired trials per policy)", fontsize=9)
     fig.suptitle("DexGrasp-VLA, handheld, simulated operator", fontsize=10)

@@ -54,3 +54,11 @@ def test_scratch_and_full_compare_with_their_sft_variant_only():
     pairs = compared_pairs([*learned, "lstm"], learned)
     assert pairs == [("none", "force_spatial"), ("force_spatial", "force_spatial_scratch"), ("force_spatial", "force_spatial_full"),
                      ("none", "lstm"), ("force_spatial", "lstm")]  # fmt: skip
+
+
+def test_bar_labels_put_suffixes_on_their_own_line():
+    from pipeline.reports.hand_vla import _label
+
+    assert _label("vla_force_spatial_scratch", False) == "vla_force_spatial\n(from scratch)"
+    assert _label("vla_force_spatial_full", False) == "vla_force_spatial\n(full fine-tune)"
+    assert (_label("lstm", True), _label("vla_none", False)) == ("lstm\n(trigger)", "vla_none")
