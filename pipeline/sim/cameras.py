@@ -10,13 +10,31 @@ from pipeline.errors import UnknownNameError
 SCENE_GEOMS = 1000  # the renderer's scene buffer, at least (MuJoCo's default 10,000 costs ~60 ms to allocate per renderer)
 
 
+def offscreen_renderer(model: mujoco.MjModel, height: int, width: int, max_geom: int = 10_000, shadows: bool = False) -> mujoco.Renderer:
+    """A `mujoco.Renderer` with shadows on or off. Off, it is made without a shadow map: MuJoCo's
+    context allocates a `quality.shadowsize`^2 depth texture (4096^2 by default), ~50 of the ~60 ms a
+    renderer takes to make in software GL, which nothing reads when shadows are off (the model's
+    setting is restored at once; the images are the same, tests/sim/test_env.py)."""
+    quality = model.vis.quality
+    shadowsize = quality.shadowsize
+    if not shadows:
+        quality.shadowsize = 0
+    try:
+        renderer = mujoco.Renderer(model, height, width, max_geom=max_geom)
+    finally:
+        quality.shadowsize = shadowsize
+    renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
+    return renderer
+
+
 class CameraRig:
     """One renderer shared by the named cameras; images (H, W, 3) uint8.
 
-    The renderer (a GL context, the model's textures, a scene buffer: ~0.1 s) is made on the first
-    `render`, so a scene that is built and never looked at (a rollout's probe reset, an episode whose
-    policy reads no image) costs nothing. The scene buffer holds every model geom with room to spare
-    (decorations are off): the images equal those of MuJoCo's default 10,000-geom buffer.
+    The renderer (a GL context, the model's textures, a scene buffer) is made on the first `render`,
+    so a scene that is built and never looked at (a rollout's probe reset, an episode whose policy
+    reads no image) costs nothing. The scene buffer holds every model geom with room to spare
+    (decorations are off), and without shadows no shadow map is allocated (`offscreen_renderer`):
+    the images equal those of MuJoCo's default renderer.
     """
 
     def __init__(self, model: mujoco.MjModel, cameras: tuple[str, ...], height: int, width: int, shadows: bool = False) -> None:
@@ -30,8 +48,7 @@ class CameraRig:
         self._renderer: mujoco.Renderer | None = None
 
     def _make_renderer(self) -> mujoco.Renderer:
-        renderer = mujoco.Renderer(self._model, *self.shape[:2], max_geom=max(SCENE_GEOMS, 2 * self._model.ngeom))
-        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(self._shadows)
+        renderer = offscreen_renderer(self._model, *self.shape[:2], max_geom=max(SCENE_GEOMS, 2 * self._model.ngeom), shadows=self._shadows)
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         return renderer
 
@@ -74,7 +91,7 @@ class SegmentationRig:
 
     def __init__(self, model: mujoco.MjModel, height: int, width: int) -> None:
         self.model = model
-        self._renderer = mujoco.Renderer(model, height, width)
+        self._renderer = offscreen_renderer(model, height, width)  # segmentation draws no shadows
         self._renderer.enable_segmentation_rendering()
 
     def mask(self, data: mujoco.MjData, camera: str, body: str) -> np.ndarray:

@@ -66,7 +66,8 @@ def test_cameras_and_occlusion(catalog):
 
 @pytest.mark.parametrize("mode,scene", [("handheld", "clutter"), ("arm", "pick_place")])
 def test_camera_rig_draws_what_mujocos_default_renderer_draws(catalog, mode, scene):
-    """The rig's renderer is made on the first render, with a smaller scene buffer: the same pixels."""
+    """The rig's renderer is made on the first render, with a smaller scene buffer and no shadow map:
+    the same pixels, and the model keeps its shadow map size."""
     sim = replace(SimConfig(), render=True)
     env = DexEnv(sim, catalog, EnvOptions(mode=mode, scene=scene, n_objects=4))
     env.render_images = False
@@ -74,6 +75,7 @@ def test_camera_rig_draws_what_mujocos_default_renderer_draws(catalog, mode, sce
     assert env._cameras._renderer is None and not obs["image_wrist"].any()  # nothing rendered, nothing made
     env.render_images = True
     obs, _ = env.reset(seed=3)
+    assert env._cameras._renderer is not None and env.model.vis.quality.shadowsize == 4096  # MuJoCo's default, restored
     reference = mujoco.Renderer(env.model, sim.image_height, sim.image_width)
     reference.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(sim.shadows)
     reference.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
