@@ -181,6 +181,7 @@ pi_uni_probe:             # early check: the arm-hand policy (enhance on, no tac
   split: arm_train
   max_time_s: 30.0
   workers: 0
+  dropout: 0.0              # replaces DexVLA's 0.05, as hand_vla.dropout (docs/dag_budget.md)
   torch_threads: 2
 
 teleop:                   # the teleop stack: relative motion mapping limits and the live endpoint

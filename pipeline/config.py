@@ -458,7 +458,8 @@ class PiUniProbeConfig:
     DexVLA with the enhancement on and no tactile is fine-tuned from the base on the SFT path on the
     successful episodes of data/teleop_demo/shared_autonomy, then drives arm and hand in `trials`
     closed-loop pick-and-place trials on `split` objects with seeds of their own (`max_time_s` each).
-    A measurement, not a target.
+    A measurement, not a target. `dropout` replaces DexVLA's 0.05, as `hand_vla.dropout` does (0: the
+    hand VLA's study found no difference in success or validation loss, docs/dag_budget.md).
     """
 
     steps: int = 2000
@@ -470,6 +471,7 @@ class PiUniProbeConfig:
     split: str = "arm_train"
     max_time_s: float = 30.0
     workers: int = 0
+    dropout: float = 0.0
     torch_threads: int = 2
 
     def __post_init__(self) -> None:
@@ -477,6 +479,7 @@ class PiUniProbeConfig:
                "pi_uni_probe.steps/batch_size/eval_every/trials", "must be >= 1", (self.steps, self.batch_size, self.eval_every, self.trials))  # fmt: skip
         _check(self.val_episodes >= 1, "pi_uni_probe.val_episodes", "must be >= 1", self.val_episodes)
         _check(self.max_time_s > 0, "pi_uni_probe.max_time_s", "must be > 0", self.max_time_s)
+        _check(0.0 <= self.dropout < 1.0, "pi_uni_probe.dropout", "must be in [0, 1)", self.dropout)
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ import torch
 
 from pipeline import paths
 from pipeline.artifacts import read_curve, wall_time_s, write_curve, write_report
+from pipeline.config import PiUniProbeConfig
 from pipeline.data.read import episode_rows
 from pipeline.errors import DatasetError, exit_on_error
 from pipeline.eval.pi_uni_probe import STATE_MODEL, evaluate_probe, plan_probe, privileged_frames, summarise_probe
@@ -38,6 +39,13 @@ from stages._common import parse
 HEADLINE = ("success.rate", "val_loss", "privileged_state.success.rate")
 
 
+def policy_config(cfg: PiUniProbeConfig, layout: dict) -> DexVLAConfig:
+    """The probe's policy: the enhancement on, no tactile, every camera, SFT (frozen vision, bf16 where
+    the CPU has it), `cfg`'s learning rate, schedule and dropout, on the base model's `layout`."""
+    return DexVLAConfig(cameras=None, tactile="none", feature_enhancement=True, freeze_vision=True, train_autocast="auto",
+                        optimizer_lr=cfg.lr, scheduler_decay_steps=cfg.steps, dropout=cfg.dropout, device="cpu", **layout)  # fmt: skip
+
+
 def main() -> None:
     _, params = parse(__doc__)
     cfg, data = params.pi_uni_probe, paths.teleop_demo_dataset("shared")
@@ -46,8 +54,7 @@ def main() -> None:
     if len(successes) <= cfg.val_episodes:
         raise DatasetError(f"{data.root}: {len(successes)} successful sessions, too few to hold out pi_uni_probe.val_episodes={cfg.val_episodes}")
     t0 = time.perf_counter()
-    policy = DexVLAConfig(cameras=None, tactile="none", feature_enhancement=True, freeze_vision=True, train_autocast="auto",
-                          optimizer_lr=cfg.lr, scheduler_decay_steps=cfg.steps, device="cpu", **base_layout(paths.BASE_MODEL_PRETRAINED, "arm"))  # fmt: skip
+    policy = policy_config(cfg, base_layout(paths.BASE_MODEL_PRETRAINED, "arm"))
     result = train(policy, data.root, paths.PI_UNI_PROBE_MODEL, steps=cfg.steps, batch_size=cfg.batch_size, seed=derive_seed(params.seed, "pi_uni_probe"),
                    val_episodes=cfg.val_episodes, log_every=cfg.eval_every, val_max_batches=None, keep="best_val", episodes=successes,
                    init_from=paths.BASE_MODEL_PRETRAINED, repo_id=data.repo_id)  # fmt: skip

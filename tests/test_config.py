@@ -80,6 +80,18 @@ def test_stage_reports_a_bad_params_file_and_writes_nothing(tmp_path):
     assert not any(out.iterdir())
 
 
+def test_pi_uni_probe_dropout_reaches_the_policy_config(tmp_path):
+    from stages.pi_uni_probe import policy_config
+
+    raw = _defaults()
+    assert raw["pi_uni_probe"]["dropout"] == 0.0  # params.yaml replaces DexVLA's 0.05
+    raw["pi_uni_probe"]["dropout"] = 0.1
+    assert policy_config(load_params(_write(tmp_path, raw)).pi_uni_probe, {}).dropout == 0.1
+    raw["pi_uni_probe"]["dropout"] = -0.1
+    with pytest.raises(ConfigError, match=r"pi_uni_probe.dropout"):
+        load_params(_write(tmp_path, raw))
+
+
 def test_hand_vla_dropout_reaches_the_policy_config(tmp_path):
     from pipeline.policies.hand_vla import hand_vla_config
 
