@@ -161,3 +161,30 @@ def test_optimised_sampling_equals_the_reference_path(tiny, enhance, routing, pa
     reference = policy.predict_action_chunk(batch, noise=noise, reference=True)
     torch.testing.assert_close(fast, reference, atol=1e-5, rtol=1e-5)
     assert not torch.equal(fast, policy.predict_action_chunk(batch, noise=noise + 1))
+
+
+def test_sampling_follows_the_weights_it_caches(tiny) -> None:
+    """The optimised path keeps its transposed weights between chunks (equal outputs, cached), and
+    re-makes them after an optimiser step or a load: it then still equals the reference path."""
+    inputs, outputs, names = policy_features(cameras=("wrist",), action_dim=18)
+    config = tiny(input_features=inputs, output_features=outputs, action_feature_names=names, tactile="force")
+    policy = DexVLAPolicy(config).eval()
+    batch = random_batch(config, 2, seed=3)
+    del batch["action"], batch["action_is_pad"]
+    noise = torch.randn(2, config.chunk_size, config.action_dim, generator=torch.Generator().manual_seed(4))
+    first = policy.predict_action_chunk(batch, noise=noise)
+    expert = policy.model.action_expert
+    cached = expert._weights_cache
+    assert torch.equal(first, policy.predict_action_chunk(batch, noise=noise)) and expert._weights_cache is cached
+
+    with torch.no_grad():  # what an optimiser step does: in place, under no_grad
+        for p in expert.parameters():
+            p.mul_(1.1)
+    stepped = policy.predict_action_chunk(batch, noise=noise)
+    assert expert._weights_cache is not cached and not torch.equal(stepped, first)
+    torch.testing.assert_close(stepped, policy.predict_action_chunk(batch, noise=noise, reference=True), atol=1e-5, rtol=1e-5)
+
+    other = DexVLAPolicy(config)
+    policy.load_state_dict(other.state_dict())
+    loaded = policy.predict_action_chunk(batch, noise=noise)
+    torch.testing.assert_close(loaded, other.eval().predict_action_chunk(batch, noise=noise, reference=True), atol=1e-5, rtol=1e-5)

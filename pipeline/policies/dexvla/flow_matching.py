@@ -74,9 +74,11 @@ class ActionExpert(nn.Module):
 
         The time term of every step (one matmul for all K), the biases that fold into it (action_in_proj,
         action_time_mlp_out + position embedding), the attention bias over [memory; own keys] (none when
-        every key has weight 1) and the transposed weights are made once per chunk; the K steps then run
-        the expert's blocks as plain tensor ops (`_LayerWeights`, no dropout: inference only). Equal to the
-        reference within float rounding (summation order); tests/policies/test_frame_cache.py checks it.
+        every key has weight 1) and the [memory; own] key and value buffers are made once per chunk, the
+        transposed weights once per weights (`_inference_weights`); the K steps then run the expert's
+        blocks as plain tensor ops (`_LayerWeights`, no dropout: inference only), writing their own keys
+        and values into the buffers' tails. Equal to the reference within float rounding (summation
+        order); tests/policies/test_frame_cache.py checks it.
         """
         b, h, _ = noise.shape
         dt = -1.0 / num_steps
@@ -86,19 +88,35 @@ class ActionExpert(nn.Module):
         # Every key of weight 1 (no padding, uniform tactile: a rollout's usual case): no bias to add at all.
         scores_bias = None if not memory_bias.any() else torch.cat([memory_bias, memory_bias.new_zeros(b, h)], dim=1)
         mask = None if scores_bias is None else scores_bias[:, None, None, :]
-        w_in, w_out = _t(self.action_in_proj.weight), _t(self.action_time_mlp_out.weight)
-        layers = [_LayerWeights(layer) for layer in self.transformer.layers]
+        w_in, w_out, w_final_out, layers = self._inference_weights()
         final, out = self.transformer.final_norm, self.action_out_proj
-        w_final_out = _t(out.weight)
+        # [memory; own] keys and values of each layer, the memory part written once: a step fills the tail
+        buffers = [tuple(torch.cat([m, m.new_empty(*m.shape[:2], h, m.shape[3])], dim=2) for m in kv) for kv in memory_kv]
         x_t = noise
         for k in range(num_steps):
             hidden = torch.matmul(x_t, w_in) + step_bias[k]
             x = torch.addmm(token_bias, nn.functional.silu(hidden).view(b * h, -1), w_out)  # (B * H, D)
-            for weights, kv in zip(layers, memory_kv, strict=True):
+            for weights, kv in zip(layers, buffers, strict=True):
                 x = weights.step(x, b, h, kv, mask)
             x = nn.functional.layer_norm(x, final.normalized_shape, final.weight, final.bias, final.eps)
             x_t = x_t + dt * torch.addmm(out.bias, x, w_final_out).view(b, h, -1)
         return x_t
+
+    def train(self, mode: bool = True) -> ActionExpert:
+        self._weights_cache = None  # switching modes (a trainer's validation, `eval()` after a load) re-makes them
+        return super().train(mode)
+
+    def _inference_weights(self) -> tuple[Tensor, Tensor, Tensor, list[_LayerWeights]]:
+        """`integrate`'s transposed weights, made again when a parameter changed (an optimiser step, a
+        `load_state_dict` bump its version), moved, or the module switched train/eval mode. A write
+        through `.data` bumps no version: call `train()`/`eval()` after one."""
+        key = tuple((p.data_ptr(), p._version) for p in self.parameters())
+        cached = getattr(self, "_weights_cache", None)
+        if cached is None or cached[0] != key:
+            weights = (_t(self.action_in_proj.weight), _t(self.action_time_mlp_out.weight), _t(self.action_out_proj.weight),
+                       [_LayerWeights(layer) for layer in self.transformer.layers])  # fmt: skip
+            self._weights_cache = cached = (key, weights)
+        return cached[1]
 
 
 def _t(weight: Tensor) -> Tensor:
@@ -120,13 +138,15 @@ class _LayerWeights:
         self.n_heads = attn.n_heads
 
     def step(self, x: Tensor, b: int, length: int, kv: KeyValue, mask: Tensor | None) -> Tensor:
-        """x: (B * L, D) -> (B * L, D); kv: the layer's memory keys/values; mask: (B, 1, 1, S + L) or None."""
+        """x: (B * L, D) -> (B * L, D); kv: the layer's (B, heads, S + L, head_dim) key and value buffers,
+        the memory's first, the last L rows this step's own (written here); mask: (B, 1, 1, S + L) or None."""
         d = x.shape[-1]
         n1, n2 = self.norms
         a = nn.functional.layer_norm(x, n1.normalized_shape, n1.weight, n1.bias, n1.eps)
         q, k, v = torch.addmm(self.qkv[0], a, self.qkv[1]).view(b, length, 3, self.n_heads, -1).permute(2, 0, 3, 1, 4)
-        k, v = torch.cat([kv[0], k], dim=2), torch.cat([kv[1], v], dim=2)
-        attended = nn.functional.scaled_dot_product_attention(q, k, v, attn_mask=mask)
+        kv[0][:, :, -length:] = k
+        kv[1][:, :, -length:] = v
+        attended = nn.functional.scaled_dot_product_attention(q, kv[0], kv[1], attn_mask=mask)
         x = torch.addmm(x, attended.transpose(1, 2).reshape(b * length, d), self.out[1]) + self.out[0]
         a = nn.functional.layer_norm(x, n2.normalized_shape, n2.weight, n2.bias, n2.eps)
         return torch.addmm(x, nn.functional.gelu(torch.addmm(self.fc1[0], a, self.fc1[1])), self.fc2[1]) + self.fc2[0]
