@@ -22,12 +22,10 @@ import torch
 
 from pipeline import paths
 from pipeline.artifacts import read_curve, wall_time_s, write_curve, write_report
-from pipeline.config import PiUniProbeConfig
 from pipeline.data.read import episode_rows
 from pipeline.errors import DatasetError, exit_on_error
-from pipeline.eval.pi_uni_probe import STATE_MODEL, evaluate_probe, plan_probe, privileged_frames, summarise_probe
+from pipeline.eval.pi_uni_probe import STATE_MODEL, evaluate_probe, plan_probe, policy_config, privileged_frames, summarise_probe
 from pipeline.parallel import worker_count
-from pipeline.policies.dexvla import DexVLAConfig
 from pipeline.policies.pretrain import base_layout
 from pipeline.policies.state_policy import StatePolicyConfig, train_state_policy
 from pipeline.policies.train import CURVE_COLUMNS, CURVE_FILE, train
@@ -37,13 +35,6 @@ from pipeline.teleop.mapping import MappingLimits
 from stages._common import parse
 
 HEADLINE = ("success.rate", "val_loss", "privileged_state.success.rate")
-
-
-def policy_config(cfg: PiUniProbeConfig, layout: dict) -> DexVLAConfig:
-    """The probe's policy: the enhancement on, no tactile, every camera, SFT (frozen vision, bf16 where
-    the CPU has it), `cfg`'s learning rate, schedule and dropout, on the base model's `layout`."""
-    return DexVLAConfig(cameras=None, tactile="none", feature_enhancement=True, freeze_vision=True, train_autocast="auto",
-                        optimizer_lr=cfg.lr, scheduler_decay_steps=cfg.steps, dropout=cfg.dropout, device="cpu", **layout)  # fmt: skip
 
 
 def main() -> None:

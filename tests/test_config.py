@@ -81,7 +81,7 @@ def test_stage_reports_a_bad_params_file_and_writes_nothing(tmp_path):
 
 
 def test_pi_uni_probe_dropout_reaches_the_policy_config(tmp_path):
-    from stages.pi_uni_probe import policy_config
+    from pipeline.eval.pi_uni_probe import policy_config
 
     raw = _defaults()
     assert raw["pi_uni_probe"]["dropout"] == 0.0  # params.yaml replaces DexVLA's 0.05

@@ -37,6 +37,7 @@ from pipeline.eval.stats import paired_comparison, rate_summary
 from pipeline.operators.hand_teleop import HandTeleopParams
 from pipeline.operators.vr_operator import sample_params as vr_params
 from pipeline.paths import PI_UNI_PROBE_MODEL, DatasetPaths
+from pipeline.policies.dexvla import DexVLAConfig
 from pipeline.policies.lerobot_slot import ARM_DOF, ArmView, HandView, load_policy
 from pipeline.policies.state_policy import StatePolicy, privileged_inputs
 from pipeline.rollout.collect import file_digest, resumable_map
@@ -49,6 +50,13 @@ from pipeline.teleop.mapping import MappingLimits
 STREAM = "pi_uni_probe"
 POLICY, SCRIPTED, STATE = "pi_uni_probe", "scripted_expert", "privileged_state"  # the rows' `policy`
 STATE_MODEL = Path(PI_UNI_PROBE_MODEL) / "privileged_state"  # beside the VLA's checkpoints
+
+
+def policy_config(cfg: PiUniProbeConfig, layout: dict) -> DexVLAConfig:
+    """The probe's policy: the enhancement on, no tactile, every camera, SFT (frozen vision, bf16 where
+    the CPU has it), `cfg`'s learning rate, schedule and dropout, on the base model's `layout`."""
+    return DexVLAConfig(cameras=None, tactile="none", feature_enhancement=True, freeze_vision=True, train_autocast="auto",
+                        optimizer_lr=cfg.lr, scheduler_decay_steps=cfg.steps, dropout=cfg.dropout, device="cpu", **layout)  # fmt: skip
 
 
 @dataclass(frozen=True)

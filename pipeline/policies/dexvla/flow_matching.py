@@ -54,6 +54,7 @@ class ActionExpert(nn.Module):
         self.position_embedding = nn.Parameter(torch.randn(1, chunk_size, dim) * 0.02)
         self.transformer = Transformer(n_layers, dim, n_heads, dim_feedforward, dropout, memory_dim=dim)
         self.action_out_proj = nn.Linear(dim, action_dim)
+        self._weights_cache: tuple[tuple, tuple] | None = None  # `_inference_weights`: (parameter versions, weights)
 
     def memory_kv(self, memory: Tensor, memory_bias: Tensor) -> list[KeyValue]:
         """memory: (B, N, dim) conditioning tokens; memory_bias: (B, N) log-weights -> per-layer keys/values."""
@@ -111,7 +112,7 @@ class ActionExpert(nn.Module):
         `load_state_dict` bump its version), moved, or the module switched train/eval mode. A write
         through `.data` bumps no version: call `train()`/`eval()` after one."""
         key = tuple((p.data_ptr(), p._version) for p in self.parameters())
-        cached = getattr(self, "_weights_cache", None)
+        cached = self._weights_cache
         if cached is None or cached[0] != key:
             weights = (_t(self.action_in_proj.weight), _t(self.action_time_mlp_out.weight), _t(self.action_out_proj.weight),
                        [_LayerWeights(layer) for layer in self.transformer.layers])  # fmt: skip
