@@ -1,9 +1,10 @@
 """The training-time image augmentation: the fast shift and jitter equal the per-pixel formulation they replaced."""
 
+import pytest
 import torch
 from torch import nn
 
-from pipeline.policies.dexvla.vision import ImageAugmentation
+from pipeline.policies.dexvla.vision import ImageAugmentation, chunks
 
 
 def _reference(images: torch.Tensor, p: int, j: float, generator: torch.Generator) -> torch.Tensor:
@@ -45,3 +46,35 @@ def test_the_shift_replicates_edges_and_moves_the_image():
         seen.add(tuple(out[0, 0].flatten().tolist()))
     assert tuple(image[0, 0].flatten().tolist()) in seen and len(seen) == 25  # every (dy, dx) in [-2, 2]^2
     assert torch.equal(aug.eval()(image), image)  # evaluation sees the image as recorded
+
+
+def test_chunks_cover_the_batch_and_never_leave_a_small_piece():
+    for n in (0, 1, 5, 31, 32, 33, 63, 64, 65, 255, 256, 257, 300):
+        pieces = chunks(n, 32)
+        assert pieces[0][0] == 0 and pieces[-1][1] == n
+        assert all(a[1] == b[0] for a, b in zip(pieces, pieces[1:]))  # contiguous, in order
+        assert all(32 <= stop - start < 64 for start, stop in pieces) or (len(pieces) == 1 and n < 64)
+    with pytest.raises(ValueError, match="chunk size"):
+        chunks(10, 0)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_augmenting_in_chunks_is_the_whole_batchs_augmentation(threads):
+    """The pieces joined equal `augment_frames` on the whole batch bit for bit, and leave the generator
+    where it does: the token cache's tokens do not depend on the chunk size."""
+    frames = torch.randint(0, 256, (70, 24, 32, 3), dtype=torch.uint8, generator=torch.Generator().manual_seed(1))
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        for p, j in ((4, 0.1), (0, 0.1), (3, 0.0)):
+            aug = ImageAugmentation(p, j).train()
+            whole_gen, chunk_gen = torch.Generator().manual_seed(5), torch.Generator().manual_seed(5)
+            whole = aug.augment_frames(frames, whole_gen)
+            for size in (2, 16, 32):
+                pieces = list(aug.augment_frame_chunks(frames, chunk_gen, size))
+                assert [len(x) for x in pieces] == [b - a for a, b in chunks(70, size)]
+                assert torch.equal(torch.cat(pieces), whole)
+                assert torch.equal(chunk_gen.get_state(), whole_gen.get_state())
+                chunk_gen.manual_seed(5)
+    finally:
+        torch.set_num_threads(before)

@@ -24,10 +24,11 @@ import numpy as np
 import torch
 from torch import nn
 
-from .vision import CameraEncoder, ImageAugmentation
+from .vision import CameraEncoder, ImageAugmentation, chunks
 
 FORMAT = 1
-BATCH = 256
+BATCH = 256  # frames per round of augmentation draws (part of what the tokens are: do not change)
+CHUNK = 32  # frames per encoder call: 1.5x faster than 256 at once (cache-sized tensors), the same tokens
 
 
 def encoder_digest(encoder: nn.Module) -> str:
@@ -89,11 +90,14 @@ def _build(
         bar = tqdm(total=shape[0] * shape[1], desc=f"image tokens {key.rsplit('.', 1)[-1]}", unit="frame", disable=not progress)
         for start in range(0, shape[0], BATCH):
             frames = torch.from_numpy(np.array(rows[start : start + BATCH]))
-            images = frames.permute(0, 3, 1, 2).float() / 255
+            pieces = chunks(len(frames), CHUNK)
             for view in range(shape[1]):
-                x = images if view == 0 else augment.augment_frames(frames, generator)
-                out[start : start + len(images), view] = encoder(x).numpy()
-                bar.update(len(images))
+                # view 0 as recorded; every augmented view's draws are made per BATCH frames, as always
+                images = (frames[a:b].permute(0, 3, 1, 2).float() / 255 for a, b in pieces) if view == 0 else \
+                    augment.augment_frame_chunks(frames, generator, CHUNK)  # fmt: skip
+                for (a, b), x in zip(pieces, images, strict=True):
+                    out[start + a : start + b, view] = encoder(x).numpy()
+                bar.update(len(frames))
         bar.close()
         out.flush()
         del out

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import torch
 from torch import Tensor, nn
@@ -34,35 +34,76 @@ class ImageAugmentation(nn.Module):
     def augment_frames(self, frames: Tensor, generator: torch.Generator | None = None) -> Tensor:
         """frames: (B, H, W, 3) uint8 -> (B, 3, H, W) float in [0, 1], augmented: the same values, draws and
         memory layout as `forward(frames.permute(0, 3, 1, 2).float() / 255)`, with the shift done on the
-        bytes (a quarter of the memory traffic). The token cache's path."""
-        if self.max_shift_px > 0:
-            frames = self.shift(frames, generator)
-        return self.jitter(frames.permute(0, 3, 1, 2).float() / 255, generator)
+        bytes (a quarter of the memory traffic)."""
+        return next(self.augment_frame_chunks(frames, generator, chunk=max(1, frames.shape[0])))
+
+    def augment_frame_chunks(self, frames: Tensor, generator: torch.Generator | None, chunk: int) -> Iterator[Tensor]:
+        """`augment_frames(frames, generator)` in consecutive pieces (`chunks(B, chunk)`): every random draw
+        is made for the whole batch first, in the same order, so the pieces joined are that batch's
+        augmentation (each piece's jitter mean is its own samples'). The token cache's path: pieces of a
+        few dozen images stay in the CPU's caches where a 256-image batch does not."""
+        b = frames.shape[0]
+        offsets = self._offsets(b, frames.device, generator) if self.max_shift_px > 0 else None
+        factors = self._jitter_factors(b, frames.device, generator) if self.color_jitter > 0 else None
+        for start, stop in chunks(b, chunk):
+            x = frames[start:stop]
+            if offsets is not None:
+                x = self._crop(x, offsets[0][start:stop], offsets[1][start:stop])
+            x = x.permute(0, 3, 1, 2).float() / 255
+            yield x if factors is None else _jitter(x, factors[0][start:stop], factors[1][start:stop])
 
     def shift(self, images: Tensor, generator: torch.Generator | None = None) -> Tensor:
         """(B, H, W, C) of any dtype -> (B, H, W, C) contiguous: each image padded by edge replication and
         cropped back at a random offset (DrQ's shift). Equal to indexing the padded batch per pixel, which
         cost ~16 ms per 32 images against ~3 here."""
-        b, h, w, _ = images.shape
-        p = self.max_shift_px
-        oy = torch.randint(0, 2 * p + 1, (b, 1), device=images.device, generator=generator)[:, 0].tolist()
-        ox = torch.randint(0, 2 * p + 1, (b, 1), device=images.device, generator=generator)[:, 0].tolist()
-        padded = replicate_pad(images, p)
-        out = torch.empty_like(images, memory_format=torch.contiguous_format)
-        for i in range(b):
-            out[i] = padded[i, oy[i] : oy[i] + h, ox[i] : ox[i] + w]
-        return out
+        return self._crop(images, *self._offsets(images.shape[0], images.device, generator))
 
     def jitter(self, images: Tensor, generator: torch.Generator | None = None) -> Tensor:
         """(B, 3, H, W) float -> brightness/contrast jitter per sample, clamped to [0, 1] (as is without jitter)."""
         if self.color_jitter <= 0:
             return images
-        b, j = images.shape[0], self.color_jitter
-        contrast = torch.empty(b, 1, 1, 1, device=images.device).uniform_(1 - j, 1 + j, generator=generator)
-        brightness = torch.empty(b, 1, 1, 1, device=images.device).uniform_(1 - j, 1 + j, generator=generator)
-        mean = images.mean(dim=(1, 2, 3), keepdim=True)
-        # (((x - mean) * contrast + mean) * brightness).clamp(0, 1), one new tensor instead of five
-        return images.sub(mean).mul_(contrast).add_(mean).mul_(brightness).clamp_(0.0, 1.0)
+        return _jitter(images, *self._jitter_factors(images.shape[0], images.device, generator))
+
+    def _offsets(self, b: int, device: torch.device, generator: torch.Generator | None) -> tuple[list[int], list[int]]:
+        """The shift's draws for b images: (row offsets, column offsets) into the padded image."""
+        p = self.max_shift_px
+        oy = torch.randint(0, 2 * p + 1, (b, 1), device=device, generator=generator)[:, 0].tolist()
+        ox = torch.randint(0, 2 * p + 1, (b, 1), device=device, generator=generator)[:, 0].tolist()
+        return oy, ox
+
+    def _crop(self, images: Tensor, oy: list[int], ox: list[int]) -> Tensor:
+        b, h, w, _ = images.shape
+        padded = replicate_pad(images, self.max_shift_px)
+        out = torch.empty_like(images, memory_format=torch.contiguous_format)
+        for i in range(b):
+            out[i] = padded[i, oy[i] : oy[i] + h, ox[i] : ox[i] + w]
+        return out
+
+    def _jitter_factors(self, b: int, device: torch.device, generator: torch.Generator | None) -> tuple[Tensor, Tensor]:
+        """The jitter's draws for b images: (contrast, brightness), each (b, 1, 1, 1)."""
+        j = self.color_jitter
+        contrast = torch.empty(b, 1, 1, 1, device=device).uniform_(1 - j, 1 + j, generator=generator)
+        brightness = torch.empty(b, 1, 1, 1, device=device).uniform_(1 - j, 1 + j, generator=generator)
+        return contrast, brightness
+
+
+def _jitter(images: Tensor, contrast: Tensor, brightness: Tensor) -> Tensor:
+    mean = images.mean(dim=(1, 2, 3), keepdim=True)
+    # (((x - mean) * contrast + mean) * brightness).clamp(0, 1), one new tensor instead of five
+    return images.sub(mean).mul_(contrast).add_(mean).mul_(brightness).clamp_(0.0, 1.0)
+
+
+def chunks(n: int, size: int) -> list[tuple[int, int]]:
+    """[start, stop) pieces of range(n), each `size` long but the last, which takes the remainder
+    (size .. 2 * size - 1): no piece is smaller than `size` unless n is. A batch of one image reduces
+    differently from a batch of many (the CPU kernels split a lone sample's sums across threads), so
+    `size` >= 2 keeps pieces bit-equal to the whole batch; tests/policies/test_image_augmentation.py."""
+    if size < 1:
+        raise ValueError(f"chunk size {size} must be >= 1")
+    if n <= size:
+        return [(0, n)]
+    stops = list(range(size, n - size + 1, size)) + [n]
+    return list(zip([0, *stops[:-1]], stops, strict=True))
 
 
 def replicate_pad(images: Tensor, p: int) -> Tensor:
