@@ -50,6 +50,17 @@ def _load(path: str, mtime_ns: int) -> tuple[Any, Any, Any]:
     return policy, pre, post
 
 
+def _seed_noise(policy: Any, seed: int) -> None:
+    """Seed the generator the policy's noise comes from. On the CPU that is the default generator alone:
+    `torch.manual_seed` would also queue a seed for every accelerator backend (~0.25 ms a chunk, with a
+    stack trace per backend), which a CPU rollout never reads."""
+    device = next(iter(policy.parameters()), torch.empty(0)).device
+    if device.type == "cpu":
+        torch.default_generator.manual_seed(seed)
+    else:
+        torch.manual_seed(seed)
+
+
 class LeRobotPolicy:
     """One LeRobot policy stepping on env observations; `act(obs)` gives its whole action (A,) float64.
 
@@ -98,7 +109,7 @@ class LeRobotPolicy:
         else:
             frame = self._frame(obs)
             with torch.random.fork_rng(devices=[]):
-                torch.manual_seed(int(torch.randint(0, 2**31 - 1, (1,), generator=self._generator)))
+                _seed_noise(self.policy, int(torch.randint(0, 2**31 - 1, (1,), generator=self._generator)))
                 action = self.post(self.policy.select_action(self.pre(frame)))
         out = action.reshape(-1).detach().cpu().numpy().astype(np.float64)
         self._last = (id(obs), out)

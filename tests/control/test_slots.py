@@ -123,3 +123,15 @@ def test_a_policy_that_needs_latents_says_which_file_is_missing(catalog, tmp_pat
         make_hand_policy("lstm", hand=HAND, dt=1 / 30, checkpoint=tmp_path / "none.pt")
     with pytest.raises(Exception, match="trained for a hand of"):
         make_hand_policy("lstm", hand=hand_spec("coupled6"), dt=1 / 30, checkpoint=_lstm(tmp_path))
+
+
+def test_a_cpu_policys_noise_is_seeded_as_torch_manual_seed_seeds_it():
+    """The LeRobot slot seeds only the default generator for a CPU policy: the same noise as torch.manual_seed."""
+    from pipeline.policies.lerobot_slot import _seed_noise
+
+    module = torch.nn.Linear(2, 2)
+    for seed in (0, 7, 2**31 - 2):
+        _seed_noise(module, seed)
+        ours = torch.randn(3, 16, 12)
+        torch.manual_seed(seed)
+        assert torch.equal(ours, torch.randn(3, 16, 12))
