@@ -37,6 +37,7 @@ from pipeline.operators.handheld_operator import sample_params as handheld_param
 from pipeline.operators.vr_operator import VROperatorParams
 from pipeline.operators.vr_operator import sample_params as vr_params
 from pipeline.paths import base_embodiment as embodiment
+from pipeline.parallel import map_ordered
 from pipeline.rollout.collect import collect, fingerprint
 from pipeline.rollout.hand_demo import Recording, run_handheld_grasp
 from pipeline.rollout.hand_vla_demo import PublishedAttempts
@@ -162,29 +163,39 @@ class BaseDataRun:
 
 
 def collect_base_data(params: Params, card_info: dict, workers: int, catalog_path: str | Path = paths.CATALOG) -> BaseDataRun:
-    """Write the corpus's catalog, collect every embodiment (resuming what is staged), publish each one's successful episodes."""
+    """Write the corpus's catalog, collect every embodiment (resuming what is staged), then publish each
+    one's successful episodes, the datasets written side by side (one per core, as teleop_demo's): a
+    writer keeps ~1.6 cores busy, and arm_xhand's three cameras take as long as the rest together."""
     catalog = base_catalog(params, load_catalog(catalog_path))
     save_catalog(catalog.df, paths.BASE_OBJECTS)
     plan = plan_base_data(params, catalog)
     worker = partial(base_episode, params.sim, paths.BASE_OBJECTS, MappingLimits.from_config(params.teleop), params.base_data.arm_max_time_s)
     salt = code_digest(*base_data_code()) + fingerprint(params.sim) + fingerprint(catalog.df.to_dict("list"))
+    successful_only = params.base_data.episodes == "successful"
     run = BaseDataRun({}, {}, {}, {})
+    jobs: list[tuple[str, DatasetSchema, int, dict, bool]] = []
     for name, specs in plan.items():
         mode, hand = specs[0].mode, specs[0].hand
         schema = schema_of(params.sim, mode, hand)
-        where = paths.base_data_dataset(name)
-        store = EpisodeStore(where.staging, schema)
+        store = EpisodeStore(paths.base_data_dataset(name).staging, schema)
         run.collection[name] = collect(store, specs, worker, workers, f"base data ({name})", salt)
         rejected = store.rejected()
         run.rejected[name] = list(rejected.values())
         run.episodes[name] = [_row(catalog, s, store.meta(s.index).to_json() if s.index in store else rejected[s.index]) for s in specs]
-        published = PublishedAttempts(store, successful_only=params.base_data.episodes == "successful")
-        if not published.done_indices():
+        if not PublishedAttempts(store, successful_only).done_indices():
             raise DatasetError(f"base_data: no {name} episode of {len(specs)} succeeded; check the force-adaptive controller and hand {hand!r}, "
                                "or set base_data.episodes: all to keep failed episodes")  # fmt: skip
-        info = card_info | {"embodiment": name, "mode": mode, "hand": hand}
-        run.datasets[name] = publish_dataset(published, where, schema, int(params.sim.control_hz), info)
+        jobs.append((name, schema, int(params.sim.control_hz), card_info | {"embodiment": name, "mode": mode, "hand": hand}, successful_only))
+    for (name, *_), summary in zip(jobs, map_ordered(_publish, jobs, workers, desc="publishing", unit="dataset"), strict=True):
+        run.datasets[name] = summary
     return run
+
+
+def _publish(job: tuple[str, DatasetSchema, int, dict, bool]) -> dict[str, Any]:
+    """Write and validate one embodiment's dataset from its staged episodes (a pool worker's job)."""
+    name, schema, fps, info, successful_only = job
+    where = paths.base_data_dataset(name)
+    return publish_dataset(PublishedAttempts(EpisodeStore(where.staging, schema), successful_only), where, schema, fps, info, progress=False)
 
 
 def _row(catalog: Catalog, spec: BaseEpisodeSpec, meta: dict[str, Any]) -> dict[str, Any]:
