@@ -487,6 +487,7 @@ stages:
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/policies/__init__.py
+      - pipeline/policies/base_model.py
       - pipeline/policies/dexvla/__init__.py
       - pipeline/policies/dexvla/action_chunks.py
       - pipeline/policies/dexvla/configuration_dexvla.py

@@ -15,15 +15,11 @@ from __future__ import annotations
 import json
 from dataclasses import asdict
 
-import torch
-
 from pipeline import paths
 from pipeline.artifacts import read_curve, wall_time_s, write_curve, write_report
 from pipeline.errors import exit_on_error
-from pipeline.policies.dexvla import DexVLAConfig
-from pipeline.policies.pretrain import pretrain
+from pipeline.policies.base_model import train_base_model
 from pipeline.policies.train import CURVE_COLUMNS, CURVE_FILE
-from pipeline.seeding import derive_seed
 from stages._common import parse
 
 HEADLINE = ("val_loss",)  # weighted by held-out frames; per embodiment, throughput, counts: report.json
@@ -32,13 +28,7 @@ HEADLINE = ("val_loss",)  # weighted by held-out frames; per embodiment, through
 def main() -> None:
     _, params = parse(__doc__)
     cfg = params.base_model
-    torch.set_num_threads(cfg.torch_threads)
-    policy = DexVLAConfig(cameras=None, tactile="none", optimizer_lr=cfg.lr, scheduler_decay_steps=cfg.steps,
-                          train_autocast=cfg.train_autocast, device="cpu")  # fmt: skip
-    summary = pretrain(
-        policy, paths.base_data_datasets(params.base_data), paths.BASE_MODEL, steps=cfg.steps, batch_size=cfg.batch_size,
-        seed=derive_seed(params.seed, "base_model"), val_fraction=cfg.val_fraction, log_every=cfg.eval_every,
-    )  # fmt: skip
+    summary = train_base_model(params, paths.BASE_MODEL)
     curve = read_curve(f"{paths.BASE_MODEL}/{CURVE_FILE}", summary["steps"])
     write_curve(paths.BASE_MODEL_CURVE, curve, CURVE_COLUMNS)
     report = {k: summary[k] for k in ("steps", "batch_size", "layout_width", "train_loss", "val_loss", "val_loss_by_embodiment", "n_parameters", "embodiments")}

@@ -92,6 +92,27 @@ def test_pi_uni_probe_dropout_reaches_the_policy_config(tmp_path):
         load_params(_write(tmp_path, raw))
 
 
+def test_the_base_model_config_is_the_stages_with_dexvlas_dropout_unless_a_study_sets_one(tmp_path):
+    from pipeline.policies.base_model import base_model_config
+    from pipeline.policies.dexvla import DexVLAConfig
+
+    raw = _defaults()
+    raw["base_model"]["lr"] = 1e-4
+    params = load_params(_write(tmp_path, raw))
+    config = base_model_config(params)
+    assert (config.cameras, config.tactile, config.optimizer_lr, config.scheduler_decay_steps) == (None, "none", 1e-4, params.base_model.steps)
+    assert config.dropout == DexVLAConfig().dropout == 0.05  # the stage keeps DexVLA's default (benchmarks/base_dropout.py)
+    assert base_model_config(params, dropout=0.0).dropout == 0.0
+
+
+def test_a_hand_vla_from_a_study_base_reads_that_bases_layout(tmp_path):
+    from pipeline.policies.hand_vla import hand_vla_config
+
+    params = load_params(_write(tmp_path, _defaults()))
+    with pytest.raises(ConfigError, match=str(tmp_path / "nowhere")):
+        hand_vla_config(params, "force_spatial", base=tmp_path / "nowhere")  # the base given, not the DAG's
+
+
 def test_hand_vla_dropout_reaches_the_policy_config(tmp_path):
     from pipeline.policies.hand_vla import hand_vla_config
 

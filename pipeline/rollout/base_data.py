@@ -36,8 +36,8 @@ from pipeline.operators.handheld_operator import HandheldOperatorParams
 from pipeline.operators.handheld_operator import sample_params as handheld_params
 from pipeline.operators.vr_operator import VROperatorParams
 from pipeline.operators.vr_operator import sample_params as vr_params
-from pipeline.paths import base_embodiment as embodiment
 from pipeline.parallel import map_ordered
+from pipeline.paths import base_embodiment as embodiment
 from pipeline.rollout.collect import collect, fingerprint
 from pipeline.rollout.hand_demo import Recording, run_handheld_grasp
 from pipeline.rollout.hand_vla_demo import PublishedAttempts
