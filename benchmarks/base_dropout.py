@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from benchmarks.dropout import LIBRARY_DROPOUT, _committed_contender, closed_loop, paired
+from benchmarks.dropout import LIBRARY_DROPOUT, closed_loop, committed_rows, paired
 from benchmarks.probe import machine_probe_us
 from pipeline import paths
 from pipeline.artifacts import json_default
@@ -79,9 +79,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         trained, *_ = train_hand_vla(params, args.variant, work / args.variant, base=work / "base" / "pretrained_model")
         kept = json.loads((trained.out_dir / "train_summary.json").read_text())["kept_step"]
         rows = closed_loop(params, args.variant, {label: trained.out_dir / "pretrained_model"}, worker_count(args.workers), work / "staging")
-        name = _committed_contender(params, args.variant).name
-        reference = [r for r in json.loads(Path(paths.HAND_VLA_EVAL.report).read_text())["trials"] if r["policy"] == name]
-        loop = paired(reference, rows[label])
+        loop = paired(committed_rows(params, args.variant), rows[label])
         rates = speed(params, args.dropout, args.speed_steps, work)
     by = {p: [r["compute_samples_per_s"] for r in rates if r["dropout"] == p] for p in (LIBRARY_DROPOUT, args.dropout)}
     report = {

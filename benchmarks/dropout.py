@@ -73,6 +73,12 @@ def _committed_contender(params: Any, variant: str) -> Any:
     return next(c for c in contenders(params.hand_vla.variants) if c.name == f"vla_{variant}")
 
 
+def committed_rows(params: Any, variant: str) -> list[dict[str, Any]]:
+    """The committed variant's trials in reports/hand_vla/report.json, the reference a retrained one is paired with."""
+    name = _committed_contender(params, variant).name
+    return [r for r in json.loads(Path(paths.HAND_VLA_EVAL.report).read_text())["trials"] if r["policy"] == name]
+
+
 def paired(reference: list[dict[str, Any]], rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Per protocol and split: both success rates (Wilson) and McNemar's exact test, trial by trial (same seeds)."""
     by_split = lambda rs: group(rs, lambda r: (r["protocol"], r["split"]))  # noqa: E731
@@ -118,11 +124,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             validation["retrained" if name == label else "baseline_retrained"] = {"val_loss": trained.val_loss, "kept_step": kept}
             models[name] = trained.out_dir / "pretrained_model"
         rows = closed_loop(params, args.variant, models, worker_count(args.workers), work / "staging")
-        if args.baseline == "retrained":
-            reference = rows[base_label]
-        else:
-            name = _committed_contender(params, args.variant).name
-            reference = [r for r in json.loads(Path(paths.HAND_VLA_EVAL.report).read_text())["trials"] if r["policy"] == name]
+        reference = rows[base_label] if args.baseline == "retrained" else committed_rows(params, args.variant)
         loop = paired(reference, rows[label])
         rates = speed(params, args.variant, args.dropout, args.speed_steps, work)
     by = {p: [r["compute_samples_per_s"] for r in rates if r["dropout"] == p] for p in (stage_dropout, args.dropout)}

@@ -93,8 +93,8 @@ def _build(
             pieces = chunks(len(frames), CHUNK)
             for view in range(shape[1]):
                 # view 0 as recorded; every augmented view's draws are made per BATCH frames, as always
-                images = (frames[a:b].permute(0, 3, 1, 2).float() / 255 for a, b in pieces) if view == 0 else \
-                    augment.augment_frame_chunks(frames, generator, CHUNK)  # fmt: skip
+                recorded = (frames[a:b].permute(0, 3, 1, 2).float() / 255 for a, b in pieces)
+                images = augment.augment_frame_chunks(frames, generator, CHUNK) if view else recorded
                 for (a, b), x in zip(pieces, images, strict=True):
                     out[start + a : start + b, view] = encoder(x).numpy()
                 bar.update(len(frames))
