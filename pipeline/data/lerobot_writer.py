@@ -61,6 +61,7 @@ def write_lerobot_dataset(
 
     from pipeline.data.lerobot_stats import fast_stats
 
+    _quiet_encoders()
     out_root = Path(out_root)
     indices = store.done_indices()
     if not indices:
@@ -125,6 +126,17 @@ def code_version() -> str:
 
 
 # ---------------------------------------------------------------- helpers
+
+
+def _quiet_encoders() -> None:
+    """Keep the video encoders' chatter out of a stage's output, for this process: SVT-AV1 prints ~20 lines
+    of its settings for every video it encodes (SVT_LOG=1: errors only, unless set), and libav an info line
+    for every chunk file LeRobot concatenates (LeRobot's encoder hands libav its default logger back after
+    each video). A full `dvc repro` printed ~12,000 such lines. The encoded bytes do not depend on either."""
+    import av
+
+    os.environ.setdefault("SVT_LOG", "1")
+    av.logging.set_libav_level(av.logging.WARNING)
 
 
 @contextlib.contextmanager

@@ -75,3 +75,34 @@ def test_validation_names_a_video_that_lost_frames(tmp_path, slow_encoder, monke
     out = write_lerobot_dataset(store, tmp_path / "ds", "dexcopilot/video_test", schema, progress=False)
     with pytest.raises(DatasetError, match=r"video frames for 36 dataset frames .*dropped frames"):
         validate_dataset(out, "dexcopilot/video_test", schema)
+
+
+_WRITE_TWO_EPISODES = """
+import sys
+from pathlib import Path
+sys.path.insert(0, sys.argv[2])
+from test_data_video_frames import _staged
+from data_helpers import episode_meta
+from pipeline.data.lerobot_writer import write_lerobot_dataset
+store, schema = _staged(Path(sys.argv[1]))
+store.put(episode_meta(1, "controller"), store.load(0).frames)
+write_lerobot_dataset(store, Path(sys.argv[1]) / "ds", "dexcopilot/video_test", schema, progress=False)
+"""
+
+
+def test_video_writing_prints_no_encoder_chatter(tmp_path):
+    """SVT-AV1 prints ~20 lines of its settings for every video it encodes, and libav a line for every chunk
+    file LeRobot concatenates, unless told otherwise (the writer's `_quiet_encoders`): a full `dvc repro`
+    printed ~12,000 of them. In a subprocess: both are process-wide, and SVT reads its level from the
+    environment, which must not already hold SVT_LOG."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "SVT_LOG"}
+    root = Path(__file__).resolve().parents[2]
+    run = subprocess.run([sys.executable, "-c", _WRITE_TWO_EPISODES, str(tmp_path), str(Path(__file__).parent)],
+                         check=True, env=env, cwd=root, capture_output=True, text=True)  # fmt: skip
+    assert len(list((tmp_path / "ds").rglob("*.mp4"))) == 1  # two episodes' videos concatenated into one chunk file
+    output = run.stdout + run.stderr
+    assert "Svt[info]" not in output and "moov atom" not in output, output[:400]
