@@ -25,13 +25,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from benchmarks.dropout import LIBRARY_DROPOUT, closed_loop, committed_rows, paired
+from benchmarks.dropout import LIBRARY_DROPOUT, alternating_speed, closed_loop, committed_rows, paired
 from benchmarks.probe import machine_probe_us
 from pipeline import paths
 from pipeline.artifacts import json_default
@@ -44,15 +43,13 @@ from pipeline.policies.hand_vla import train_hand_vla
 OUT = "reports/bench/base_dropout.json"
 
 
-def speed(params: Any, dropout: float, steps: int, workdir: Path) -> list[dict[str, Any]]:
-    """Compute samples/s of `steps` pretraining steps with DexVLA's dropout and with `dropout`, alternating, two rounds."""
-    rows = []
-    for rnd in range(2):
-        for p in (LIBRARY_DROPOUT, dropout):
-            summary = train_base_model(params, workdir / f"speed_{p}_{rnd}", dropout=p, steps=steps, log_every=steps,
-                                       val_max_batches=1, progress=False)  # fmt: skip
-            rows.append({"round": rnd, "dropout": p, "compute_samples_per_s": round(summary["compute_samples_per_s"], 1)})
-    return rows
+def speed(params: Any, dropout: float, steps: int, workdir: Path) -> dict[str, Any]:
+    """`alternating_speed` of `steps` pretraining steps, DexVLA's dropout against `dropout`."""
+
+    def train_at(p: float, out: Path) -> float:
+        return train_base_model(params, out, dropout=p, steps=steps, log_every=steps, val_max_batches=1, progress=False)["compute_samples_per_s"]
+
+    return alternating_speed(train_at, (LIBRARY_DROPOUT, dropout), steps, workdir)
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -81,7 +78,6 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         rows = closed_loop(params, args.variant, {label: trained.out_dir / "pretrained_model"}, worker_count(args.workers), work / "staging")
         loop = paired(committed_rows(params, args.variant), rows[label])
         rates = speed(params, args.dropout, args.speed_steps, work)
-    by = {p: [r["compute_samples_per_s"] for r in rates if r["dropout"] == p] for p in (LIBRARY_DROPOUT, args.dropout)}
     report = {
         "dropout": args.dropout, "stage_dropout": LIBRARY_DROPOUT, "variant": args.variant,
         "base": {"committed": {k: committed_base[k] for k in ("val_loss", "val_loss_by_embodiment", "samples_per_s")},
@@ -90,8 +86,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "variant_validation": {"committed": {"val_loss": committed_variant["val_loss"], "kept_step": committed_variant["kept_step"]},
                                "from_retrained_base": {"val_loss": trained.val_loss, "kept_step": kept}},
         "closed_loop": loop,
-        "speed": {"runs": rates, "steps_per_run": args.speed_steps,
-                  "ratio_of_medians": round(statistics.median(by[args.dropout]) / statistics.median(by[LIBRARY_DROPOUT]), 2)},
+        "speed": rates,
         "note": "closed-loop success on the simulated handheld operator model, hand_vla_eval's plan and seeds; reference = the "
                 "committed variant's rows (fine-tuned from the committed base, dropout 0.05); speed alternating in one process",
         "machine": {"probe_us": probe, "probe_us_after": machine_probe_us()}, "wall_time_s": round(time.perf_counter() - t0, 1),

@@ -27,6 +27,7 @@ import json
 import statistics
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -48,15 +49,27 @@ OUT = "reports/bench/dropout.json"
 LIBRARY_DROPOUT = DexVLAConfig.__dataclass_fields__["dropout"].default  # DexVLA's own default
 
 
-def speed(params: Any, variant: str, dropout: float, steps: int, workdir: Path) -> list[dict[str, Any]]:
-    """Compute samples/s of `steps` SFT steps with the stage's dropout and with `dropout`, alternating, two rounds."""
+def alternating_speed(train_at: Callable[[float, Path], float], dropouts: tuple[float, float], steps: int, workdir: Path) -> dict[str, Any]:
+    """`train_at(dropout, folder)` -> compute samples/s, run with the reference and the candidate of `dropouts`
+    alternately, two rounds, in this process (the same machine spell for both): the runs and the ratio of
+    their medians, candidate over reference."""
     rows = []
     for rnd in range(2):
-        for p in (params.hand_vla.dropout, dropout):
-            r, *_ = train_hand_vla(params, variant, workdir / f"speed_{p}_{rnd}", dropout=p, steps=steps, log_every=steps,
-                                   val_max_batches=1, keep="last", progress=False)  # fmt: skip
-            rows.append({"round": rnd, "dropout": p, "compute_samples_per_s": round(r.compute_samples_per_s, 1)})
-    return rows
+        for p in dropouts:
+            rows.append({"round": rnd, "dropout": p, "compute_samples_per_s": round(train_at(p, workdir / f"speed_{p}_{rnd}"), 1)})
+    by = {p: [r["compute_samples_per_s"] for r in rows if r["dropout"] == p] for p in dropouts}
+    reference, candidate = dropouts
+    return {"runs": rows, "steps_per_run": steps, "ratio_of_medians": round(statistics.median(by[candidate]) / statistics.median(by[reference]), 2)}
+
+
+def speed(params: Any, variant: str, dropout: float, steps: int, workdir: Path) -> dict[str, Any]:
+    """`alternating_speed` of `steps` SFT steps of `variant`, the stage's dropout against `dropout`."""
+
+    def train_at(p: float, out: Path) -> float:
+        r, *_ = train_hand_vla(params, variant, out, dropout=p, steps=steps, log_every=steps, val_max_batches=1, keep="last", progress=False)
+        return r.compute_samples_per_s
+
+    return alternating_speed(train_at, (params.hand_vla.dropout, dropout), steps, workdir)
 
 
 def closed_loop(params: Any, variant: str, models: dict[str, Path], workers: int, staging: Path) -> dict[str, list[dict[str, Any]]]:
@@ -127,12 +140,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         reference = rows[base_label] if args.baseline == "retrained" else committed_rows(params, args.variant)
         loop = paired(reference, rows[label])
         rates = speed(params, args.variant, args.dropout, args.speed_steps, work)
-    by = {p: [r["compute_samples_per_s"] for r in rates if r["dropout"] == p] for p in (stage_dropout, args.dropout)}
     report = {
         "variant": args.variant, "stage_dropout": stage_dropout, "dropout": args.dropout, "baseline": args.baseline,
         "validation": validation, "closed_loop": loop,
-        "speed": {"runs": rates, "steps_per_run": args.speed_steps,
-                  "ratio_of_medians": round(statistics.median(by[args.dropout]) / statistics.median(by[stage_dropout]), 2)},
+        "speed": rates,
         "note": "closed-loop success on the simulated handheld operator model, hand_vla_eval's plan and seeds; reference = "
                 + ("the variant retrained here with the stage's dropout" if args.baseline == "retrained" else "the committed variant's rows")
                 + "; speed alternating in one process",

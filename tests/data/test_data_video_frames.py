@@ -4,6 +4,9 @@ video file that lost frames."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -95,10 +98,6 @@ def test_video_writing_prints_no_encoder_chatter(tmp_path):
     file LeRobot concatenates, unless told otherwise (the writer's `_quiet_encoders`): a full `dvc repro`
     printed ~12,000 of them. In a subprocess: both are process-wide, and SVT reads its level from the
     environment, which must not already hold SVT_LOG."""
-    import os
-    import subprocess
-    import sys
-
     env = {k: v for k, v in os.environ.items() if k != "SVT_LOG"}
     root = Path(__file__).resolve().parents[2]
     run = subprocess.run([sys.executable, "-c", _WRITE_TWO_EPISODES, str(tmp_path), str(Path(__file__).parent)],
