@@ -18,12 +18,14 @@ from collections.abc import Sequence
 import numpy as np
 import pybullet as pb
 
-from pipeline.crosssim.weld import WELD_DAMPING_RATIO, WeldReference, cross, quat_conj, rotation_vector, weld_stiffness
+from pipeline.crosssim.weld import (
+    WELD_DAMPING_RATIO, WeldReference, cross, quat_conj, quat_mul, rotate, rotate_back, rotation_matrix, rotation_vector, weld_stiffness,
+)  # fmt: skip
 from pipeline.crosssim.world import GRAVITY, BulletWorld, to_wxyz
 from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.hand import PREFIX
 from pipeline.sim.hands.spec import HandSpec
-from pipeline.sim.physics import matrix_from_quat, quat_mul
+from pipeline.sim.physics import matrix_from_quat
 
 COUPLING_MAX_FORCE = 50.0  # N m, far above the servos' effort limits
 COUPLING_ERP = 0.2  # per step drift correction of the gear constraint (Bullet's default erp)
@@ -127,7 +129,7 @@ class SoftWeld:
         m, inertia_diag = c.getDynamicsInfo(body, -1)[0], c.getDynamicsInfo(body, -1)[2]
         com_pos, com_orn = c.invertTransform(*world.frame_in_com[body])  # the COM frame in the hand frame
         Rc = matrix_from_quat(to_wxyz(com_orn))
-        self.com_in_hand = np.array(com_pos)
+        self.com_in_hand = tuple(float(v) for v in com_pos)
         M = np.zeros((6, 6))
         M[:3, :3], M[3:, 3:] = m * np.eye(3), Rc @ np.diag(inertia_diag) @ Rc.T
         Minv = np.linalg.inv(M)
@@ -143,23 +145,44 @@ class SoftWeld:
         K = (W + dt * B @ Minv @ W) @ np.linalg.inv(np.eye(6) - dt**2 * Minv @ W)
         gain = np.linalg.inv(np.eye(6) + dt * (B + dt * K) @ Minv)
         self.S, self.D = gain @ K, gain @ (B + dt * K)
+        self._S, self._D = tuple(self.S.tolist()), tuple(self.D.tolist())  # the per-step wrench runs on floats
         self.static_stiffness = want  # N/m, N m/rad along hand x, y, z (force, torque)
         self.reference = WeldReference(hand, self.target, dt)  # what the spring pulls towards
 
+    @property
+    def target(self) -> np.ndarray:
+        """The hand base's pose target (7,: position, quaternion w-x-y-z), set at the control rate."""
+        return self._target
+
+    @target.setter
+    def target(self, pose: np.ndarray) -> None:
+        self._target = np.asarray(pose, dtype=float)
+        self._target_floats = tuple(self._target.tolist())
+
     def apply(self) -> None:
+        """This physics step's wrench on the hand base. Every physics step (480 Hz), on Python floats:
+        3- and 6-vectors run several times faster than as numpy arrays (docs/dag_budget.md)."""
         w, c = self.world, self.world.client
-        self.reference.step(self.target)
         ref = self.reference
+        ref.step(self._target_floats)
         com_pose = c.getBasePositionAndOrientation(w.robot)
         com = com_pose[0]
-        quat = w.base_frame(w.robot, com_pose)[1]
-        R = matrix_from_quat(quat)
-        lin, ang = (np.array(v) for v in c.getBaseVelocity(w.robot))  # of the COM
-        arm = matrix_from_quat(ref.quat) @ self.com_in_hand
-        goal = ref.pos + arm  # where the COM belongs
-        goal_vel = ref.vel + cross(ref.omega, arm)
+        quat = tuple(w.base_frame(w.robot, com_pose)[1].tolist())
+        R = rotation_matrix(quat)
+        lin, ang = c.getBaseVelocity(w.robot)  # of the COM
+        arm = rotate(rotation_matrix(ref.quat), self.com_in_hand)
+        goal = (ref.pos[0] + arm[0], ref.pos[1] + arm[1], ref.pos[2] + arm[2])  # where the COM belongs
+        spin = cross(ref.omega, arm)
+        goal_vel = (ref.vel[0] + spin[0], ref.vel[1] + spin[1], ref.vel[2] + spin[2])
         rot = rotation_vector(quat_mul(ref.quat, quat_conj(quat)))
-        e = np.concatenate([R.T @ (goal - np.array(com)), R.T @ rot])
-        wrench = self.S @ e - self.D @ np.concatenate([R.T @ (lin - goal_vel), R.T @ (ang - ref.omega)])  # hand frame, at the COM
-        c.applyExternalForce(w.robot, -1, (R @ wrench[:3]).tolist(), com, pb.WORLD_FRAME)
-        c.applyExternalTorque(w.robot, -1, (R @ wrench[3:]).tolist(), pb.WORLD_FRAME)
+        e = (*rotate_back(R, (goal[0] - com[0], goal[1] - com[1], goal[2] - com[2])), *rotate_back(R, rot))
+        om = ref.omega
+        v = (*rotate_back(R, (lin[0] - goal_vel[0], lin[1] - goal_vel[1], lin[2] - goal_vel[2])),
+             *rotate_back(R, (ang[0] - om[0], ang[1] - om[1], ang[2] - om[2])))  # fmt: skip
+        wrench = [_dot6(srow, e) - _dot6(drow, v) for srow, drow in zip(self._S, self._D)]  # hand frame, at the COM
+        c.applyExternalForce(w.robot, -1, rotate(R, (wrench[0], wrench[1], wrench[2])), com, pb.WORLD_FRAME)
+        c.applyExternalTorque(w.robot, -1, rotate(R, (wrench[3], wrench[4], wrench[5])), pb.WORLD_FRAME)
+
+
+def _dot6(a: Sequence[float], b: Sequence[float]) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5]

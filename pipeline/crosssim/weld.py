@@ -16,7 +16,6 @@ import mujoco
 import numpy as np
 
 from pipeline.sim.hand import BASE_BODY
-from pipeline.sim.physics import quat_mul
 from pipeline.sim.world import WorldLayout, build_spec
 
 PROBE_FORCE_N, PROBE_TORQUE_NM = 20.0, 0.5
@@ -33,12 +32,16 @@ def weld_solver(hand: str) -> tuple[np.ndarray, np.ndarray]:
     return m.eq_solref[weld].copy(), m.eq_solimp[weld].copy()
 
 
-def impedance(r: np.ndarray, solimp: tuple[float, ...]) -> np.ndarray:
-    """MuJoCo's constraint impedance d(r) per row: dmin at r = 0 to dmax at |r| >= width, along a
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]  # w-x-y-z
+
+
+def impedance(r: float, solimp: tuple[float, ...]) -> float:
+    """MuJoCo's constraint impedance d(r) of one row: dmin at r = 0 to dmax at |r| >= width, along a
     power sigmoid with its midpoint at `mid` (solimp = dmin, dmax, width, mid, power, as floats)."""
     dmin, dmax, width, mid, power = solimp
-    x = np.clip(np.abs(r) / width, 0.0, 1.0)
-    y = np.where(x <= mid, x**power / mid ** (power - 1), 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1))
+    x = min(abs(r) / width, 1.0)
+    y = x**power / mid ** (power - 1) if x <= mid else 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1)
     return dmin + y * (dmax - dmin)
 
 
@@ -50,59 +53,99 @@ class WeldReference:
     that jumps at the control rate is approached critically damped over ~5-10 ms; a spring as stiff
     as MuJoCo's static stiffness would jump in one physics step and ring (docs/crosssim.md, the weld's
     tracking). Position rows in world axes; rotation as a rotation vector.
+
+    It steps every physics step (480 Hz), so its state is plain Python floats (`pos`, `vel`, `omega`
+    3-tuples, `quat` w-x-y-z): on 3- and 4-vectors they run several times faster than numpy arrays.
     """
 
     def __init__(self, hand: str, target: np.ndarray, dt: float) -> None:
         (timeconst, dampratio), solimp = weld_solver(hand)
-        self.solimp = tuple(float(v) for v in solimp)  # parsed once: impedance() runs twice per physics step
+        self.solimp = tuple(float(v) for v in solimp)
         dmax = self.solimp[1]
-        self.b, self.k, self.dt = 2.0 / (dmax * timeconst), 1.0 / (dmax * timeconst * dampratio) ** 2, dt
-        self.pos, self.quat = np.array(target[:3], dtype=float), np.array(target[3:], dtype=float)
-        self.vel, self.omega = np.zeros(3), np.zeros(3)
+        self.b, self.k, self.dt = 2.0 / (dmax * timeconst), 1.0 / (dmax * timeconst * dampratio) ** 2, float(dt)
+        self._den0, self._dt2 = 1.0 + self.dt * self.b, self.dt**2  # backward Euler's denominator: den0 + dt^2 kd
+        t = [float(v) for v in target]
+        self.pos: Vec3 = (t[0], t[1], t[2])
+        self.quat: Quat = (t[3], t[4], t[5], t[6])
+        self.vel: Vec3 = (0.0, 0.0, 0.0)
+        self.omega: Vec3 = (0.0, 0.0, 0.0)
 
-    def step(self, target: np.ndarray) -> None:
-        """Advance one physics step towards `target` (7,: position, quaternion w-x-y-z)."""
-        self.vel = self._advance(self.vel, np.asarray(target[:3], dtype=float) - self.pos)
-        self.pos = self.pos + self.dt * self.vel
-        self.omega = self._advance(self.omega, rotation_vector(quat_mul(np.asarray(target[3:], dtype=float), quat_conj(self.quat))))
-        self.quat = quat_mul(quat_from_rotation_vector(self.dt * self.omega), self.quat)
-        self.quat /= norm(self.quat)
+    def step(self, target: tuple[float, ...]) -> None:
+        """Advance one physics step towards `target` (7 floats: position, quaternion w-x-y-z)."""
+        p, dt = self.pos, self.dt
+        v = self.vel = self._advance(self.vel, (target[0] - p[0], target[1] - p[1], target[2] - p[2]))
+        self.pos = (p[0] + dt * v[0], p[1] + dt * v[1], p[2] + dt * v[2])
+        w = self.omega = self._advance(self.omega, rotation_vector(quat_mul(target[3:], quat_conj(self.quat))))
+        q = quat_mul(quat_from_rotation_vector((dt * w[0], dt * w[1], dt * w[2])), self.quat)
+        n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        self.quat = (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
-    def _advance(self, v: np.ndarray, error: np.ndarray) -> np.ndarray:
-        """Backward Euler of a = -b v + k d (error) error, error = target - current."""
-        kd = self.k * impedance(error, self.solimp)
-        return (v + self.dt * kd * error) / (1.0 + self.dt * self.b + self.dt**2 * kd)
-
-
-_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
-
-
-def quat_conj(q: np.ndarray) -> np.ndarray:
-    return q * _CONJ
-
-
-def norm(v: np.ndarray) -> float:
-    """np.linalg.norm of a 1-D float vector, computed as it does (sqrt of v.dot(v)) without its overhead."""
-    return math.sqrt(v.dot(v))
+    def _advance(self, v: Vec3, error: Vec3) -> Vec3:
+        """Backward Euler of a = -b v + k d (error) error per row, error = target - current."""
+        k, dt, solimp = self.k, self.dt, self.solimp
+        out = []
+        for vi, ei in zip(v, error):
+            kd = k * impedance(ei, solimp)
+            out.append((vi + dt * kd * ei) / (self._den0 + self._dt2 * kd))
+        return (out[0], out[1], out[2])
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """np.cross of two 3-vectors, with its products and differences (no fused multiply-add in either)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+def quat_conj(q: Quat) -> Quat:
+    return (q[0], -q[1], -q[2], -q[3])
 
 
-def rotation_vector(q: np.ndarray) -> np.ndarray:
+def quat_mul(a: Quat, b: Quat) -> Quat:
+    """a * b (w-x-y-z), MuJoCo's mju_mulQuat on floats."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw)  # fmt: skip
+
+
+def rotation_matrix(q: Quat) -> tuple[float, ...]:
+    """The row-major 3 x 3 rotation (9 floats) of a unit quaternion w-x-y-z, MuJoCo's mju_quat2Mat."""
+    w, x, y, z = q
+    ww, xx, yy, zz = w * w, x * x, y * y, z * z
+    wx, wy, wz, xy, xz, yz = w * x, w * y, w * z, x * y, x * z, y * z
+    return (ww + xx - yy - zz, 2 * (xy - wz), 2 * (xz + wy),
+            2 * (xy + wz), ww - xx + yy - zz, 2 * (yz - wx),
+            2 * (xz - wy), 2 * (yz + wx), ww - xx - yy + zz)  # fmt: skip
+
+
+def rotate(R: tuple[float, ...], v: Vec3) -> Vec3:
+    """R v for a row-major 3 x 3 R."""
+    return (R[0] * v[0] + R[1] * v[1] + R[2] * v[2], R[3] * v[0] + R[4] * v[1] + R[5] * v[2], R[6] * v[0] + R[7] * v[1] + R[8] * v[2])
+
+
+def rotate_back(R: tuple[float, ...], v: Vec3) -> Vec3:
+    """R^T v for a row-major 3 x 3 R."""
+    return (R[0] * v[0] + R[3] * v[1] + R[6] * v[2], R[1] * v[0] + R[4] * v[1] + R[7] * v[2], R[2] * v[0] + R[5] * v[1] + R[8] * v[2])
+
+
+def cross(a: Vec3, b: Vec3) -> Vec3:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def rotation_vector(q: Quat) -> Vec3:
     """The rotation vector (axis x angle, rad) of a unit quaternion w-x-y-z, the short way round."""
-    q = -q if q[0] < 0 else q
-    n = norm(q[1:])
-    return q[1:] / n * 2.0 * np.arctan2(n, q[0]) if n > 1e-12 else np.zeros(3)
+    w, x, y, z = q
+    if w < 0:
+        w, x, y, z = -w, -x, -y, -z
+    n = math.sqrt(x * x + y * y + z * z)
+    if n <= 1e-12:
+        return (0.0, 0.0, 0.0)
+    s = 2.0 * math.atan2(n, w) / n
+    return (x * s, y * s, z * s)
 
 
-def quat_from_rotation_vector(v: np.ndarray) -> np.ndarray:
-    angle = norm(v)
+def quat_from_rotation_vector(v: Vec3) -> Quat:
+    angle = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
     if angle < 1e-12:
-        return np.array([1.0, 0.0, 0.0, 0.0])
-    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * v / angle])
+        return (1.0, 0.0, 0.0, 0.0)
+    s = math.sin(angle / 2) / angle
+    return (math.cos(angle / 2), v[0] * s, v[1] * s, v[2] * s)
 
 
 @functools.cache
