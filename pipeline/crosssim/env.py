@@ -10,6 +10,7 @@ physics underneath is Bullet's: `model` and `data` stay None, `world` holds the 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -137,7 +138,7 @@ class BulletDexEnv(DexEnv):
     def _joint_positions(self, joints: list[int]) -> np.ndarray:
         return np.array([s[0] for s in self.world.client.getJointStates(self.world.robot, joints)])
 
-    def _observe(self) -> dict[str, np.ndarray]:
+    def _observe(self) -> Mapping[str, np.ndarray]:
         w = self.world
         n = self.hand.n_actuators
         obs: dict[str, np.ndarray] = {
@@ -150,16 +151,18 @@ class BulletDexEnv(DexEnv):
         if self.options.mode == "arm":
             obs["arm_qpos"] = self._joint_positions(self._arm_joints).astype(np.float32)
             obs["arm_target"] = self._arm_target.astype(np.float32)
-        if self._tactile is not None:
-            t = self._tactile.read()
-            obs["tactile_raw"], obs["tactile_force"], obs["tactile_slip"] = t.raw, t.force, t.slip
+        self._put_tactile(obs)
         if self._cameras is not None:
             occ = self.options.occlusion
             occluded = occ is not None and occ[0] <= self.time < occ[1]
             images = self._cameras.blank() if occluded or not self.render_images else self._cameras.render()
             for cam, img in images.items():
                 obs[f"image_{cam}"] = img
-        return obs
+        return self._deferring(obs)
+
+    def _read_tactile(self) -> dict[str, np.ndarray]:
+        t = self._tactile.read()
+        return {"tactile_raw": t.raw, "tactile_force": t.force, "tactile_slip": t.slip}
 
     def _info(self) -> dict[str, Any]:
         s = self.success.update()

@@ -23,11 +23,13 @@ from pipeline.data.schema import Source
 from pipeline.errors import ConfigError
 from pipeline.eval.hand_vla_plan import GraspTrial
 from pipeline.rollout.collect import file_digest, resumable_map
-from pipeline.rollout.hand_demo import ClosedLoop, grasp_task, run_handheld_grasp
+from pipeline.rollout.hand_demo import ClosedLoop, Recording, grasp_task, run_handheld_grasp
 from pipeline.seeding import rng
 from pipeline.sim.env import DexEnv, EnvOptions
 from pipeline.sim.hand import WRIST_CAMERA, hand_spec
 from pipeline.sim.objects import Catalog, cached_catalog
+
+NO_FRAMES = Recording(frames=False)  # a trial keeps its outcome only: the env reads the taxels only where asked for
 
 
 @dataclass(frozen=True)
@@ -87,7 +89,7 @@ def run_trial(
     policy = make_hand_policy(contender.policy, hand=hand_spec(sim.hand), dt=1.0 / sim.control_hz, seed=trial.seed, **options)
     closed_loop = ClosedLoop(trigger=contender.trigger, cameras=contender.cameras, protocol=protocol_cfg if trial.protocol == "occlusion" else None)
     catalog = cached_catalog(catalog_path)
-    run = run_handheld_grasp(sim, catalog, trial.objects, trial.seed, trial.operator, policy, Source.POLICY, closed_loop=closed_loop, env_class=env_class)
+    run = run_handheld_grasp(sim, catalog, trial.objects, trial.seed, trial.operator, policy, Source.POLICY, NO_FRAMES, closed_loop, env_class)
     return {
         "policy": contender.name, "triggered": contender.trigger, "protocol": trial.protocol, "split": trial.split,
         "object": trial.target, "trial": trial.index, "n_objects": len(run.objects), "success": run.held,

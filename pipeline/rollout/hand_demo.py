@@ -78,10 +78,18 @@ class Recording:
     approach: also the operator's reach to the pre-grasp, the hand held open (`Source.CONTROLLER`),
     so a policy without a trigger sees when to close. cameras: rendered into every observation of
     the episode and recorded in each frame (only worth it where every tick is recorded: `approach`).
+    frames: False keeps no frames at all (`GraspRun.frames` is empty): an evaluation needs only the
+    outcome, and its env then reads the taxels only on ticks where something asks for them
+    (`DexEnv.defer_tactile`).
     """
 
     approach: bool = False
     cameras: tuple[str, ...] = ()
+    frames: bool = True
+
+    def __post_init__(self) -> None:
+        if not self.frames and (self.approach or self.cameras):
+            raise ValueError(f"Recording(frames=False) records nothing, so it takes no approach or cameras: {self}")
 
 
 @dataclass(frozen=True)
@@ -147,6 +155,7 @@ def run_handheld_grasp(
         load = (start, end, protocol.load_fraction)
     env = env_class(env_sim, catalog, EnvOptions(mode="handheld", scene=scene, max_time_s=120.0, occlusion=occlusion, object_load=load))
     on_demand = render and not recording.cameras  # render only for the policy, when it reads them
+    env.defer_tactile = not recording.frames  # nothing records the taxels: read them only where asked for
     try:
         row = catalog.row(objects[0])
         names = {"objects": list(objects)}
@@ -181,7 +190,8 @@ def run_handheld_grasp(
                 if grasp_ticks == 0:
                     policy.reset()
                 action = policy.act(obs)
-                rows.append(hand_frame(obs, action, source, recording.cameras))
+                if recording.frames:
+                    rows.append(hand_frame(obs, action, source, recording.cameras))
                 grasp_ticks += 1
             if operator.phase in ("hold", "load"):  # held still (the occlusion protocol's last segment: under the pull)
                 hold_in_hand.append(object_in_hand(obs))

@@ -13,6 +13,7 @@ into `info["physics"]` (pipeline/sim/health.py): an episode that hit one is unst
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,6 +30,7 @@ from pipeline.sim.hand import BASE_BODY, hand_spec, joint_range
 from pipeline.sim.hand import names as hand_names
 from pipeline.sim.health import PhysicsHealth
 from pipeline.sim.objects import Catalog
+from pipeline.sim.observation import DEFERRED, Observation
 from pipeline.sim.physics import matrix_from_quat
 from pipeline.sim.scenes import SCENE_OBJECT_COUNT, SCENES, SceneLayout, make_scene
 from pipeline.sim.success import SuccessTracker
@@ -38,6 +40,7 @@ from pipeline.sim.world import HAND_MOCAP, MODES, WorldLayout, build_spec, objec
 SETTLE_S = 0.3  # physics time before the first observation, so objects come to rest
 HANDHELD_START = (0.05, 0.0, 0.30)  # m, hand wrist above the workspace, palm down
 PALM_DOWN_QUAT = (0.5, -0.5, 0.5, -0.5)  # hand z (fingers) -> world +x, hand y (palmar) -> world -z
+TACTILE_KEYS = ("tactile_raw", "tactile_force", "tactile_slip")
 
 
 @dataclass(frozen=True)
@@ -54,7 +57,7 @@ class EnvOptions:
     max_time_s: float = 20.0
 
 
-def object_in_hand(obs: dict[str, np.ndarray]) -> np.ndarray:
+def object_in_hand(obs: Mapping[str, np.ndarray]) -> np.ndarray:
     """(3,) target object position in the hand base frame, m (from `object_pose` and `ee_pose`)."""
     R = matrix_from_quat(obs["ee_pose"][3:].astype(float))
     return R.T @ (obs["object_pose"][:3].astype(float) - obs["ee_pose"][:3].astype(float))
@@ -89,12 +92,17 @@ class DexEnv(gym.Env):
         # False skips rendering for the next observations (their images are black): a rollout sets it
         # on ticks where no policy reads the cameras, e.g. while a VLA executes a planned chunk
         self.render_images = True
+        # True defers the taxels: observations are `Observation`s that read them on first access, until
+        # the next step (pipeline/sim/observation.py); a rollout that keeps no frames sets it
+        self.defer_tactile = False
+        self._pending: Observation | None = None
 
     # ------------------------------------------------------------ episode
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
         """Build a new scene. options: `objects` (names; the first is the target), `hand_pose` (7,)."""
         super().reset(seed=seed)
+        self._expire_observation()
         options = options or {}
         rng = make_rng(0 if seed is None else seed, "env.reset")
         names = list(options.get("objects") or self._draw_objects(rng))
@@ -117,6 +125,7 @@ class DexEnv(gym.Env):
         class's `_set_*` / `_physics_step` hooks (a subclass, e.g. the PyBullet twin, swaps them)."""
         if not self._ready():
             raise RuntimeError("call reset() before step()")
+        self._expire_observation()
         if "hand" in action:
             hand = self.guard("hand", action["hand"], (self.hand.n_actuators,))
             if hand is not None:
@@ -179,6 +188,7 @@ class DexEnv(gym.Env):
         self.health.update(self.model, self.data, self.time)
 
     def close(self) -> None:
+        self._expire_observation()
         if self._cameras is not None:
             self._cameras.close()
             self._cameras = None
@@ -244,7 +254,7 @@ class DexEnv(gym.Env):
     def _joint_range(self, joint: str) -> tuple[float, float]:
         return joint_range(self.hand, joint.removeprefix("hand/"))
 
-    def _observe(self) -> dict[str, np.ndarray]:
+    def _observe(self) -> Mapping[str, np.ndarray]:
         d = self.data
         obs: dict[str, np.ndarray] = {
             "hand_qpos": d.qpos[self._hand_qadr].astype(np.float32),
@@ -256,16 +266,36 @@ class DexEnv(gym.Env):
         if self.options.mode == "arm":
             obs["arm_qpos"] = d.qpos[self._arm_qadr].astype(np.float32)
             obs["arm_target"] = self._arm_target.astype(np.float32)
-        if self._tactile is not None:
-            t = self._tactile.read(d)
-            obs["tactile_raw"], obs["tactile_force"], obs["tactile_slip"] = t.raw, t.force, t.slip
+        self._put_tactile(obs)
         if self._cameras is not None:
             occ = self.options.occlusion
             occluded = occ is not None and occ[0] <= self.time < occ[1]
             images = self._cameras.blank() if occluded or not self.render_images else self._cameras.render(d)
             for cam, img in images.items():
                 obs[f"image_{cam}"] = img
-        return obs
+        return self._deferring(obs)
+
+    def _read_tactile(self) -> dict[str, np.ndarray]:
+        """The taxels of the present state: raw (tips, R, C, 3), force (tips, 3), slip (tips,)."""
+        t = self._tactile.read(self.data)
+        return {"tactile_raw": t.raw, "tactile_force": t.force, "tactile_slip": t.slip}
+
+    def _put_tactile(self, obs: dict[str, Any]) -> None:
+        """The taxels into `obs` (in their place among its keys), or their placeholders under defer_tactile."""
+        if self._tactile is not None:
+            obs.update(dict.fromkeys(TACTILE_KEYS, DEFERRED) if self.defer_tactile else self._read_tactile())
+
+    def _deferring(self, obs: dict[str, Any]) -> Mapping[str, np.ndarray]:
+        """`obs` itself, or under defer_tactile an `Observation` reading the taxels on first access until the next step."""
+        if self._tactile is None or not self.defer_tactile:
+            return obs
+        self._pending = Observation(obs, self._read_tactile, self.time)
+        return self._pending
+
+    def _expire_observation(self) -> None:
+        if self._pending is not None:
+            self._pending.expire()
+            self._pending = None
 
     def _info(self) -> dict[str, Any]:
         s = self.success.update(self.data)
