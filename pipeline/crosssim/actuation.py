@@ -19,7 +19,16 @@ import numpy as np
 import pybullet as pb
 
 from pipeline.crosssim.weld import (
-    WELD_DAMPING_RATIO, WeldReference, cross, quat_conj, quat_mul, rotate, rotate_back, rotation_matrix, rotation_vector, weld_stiffness,
+    WELD_DAMPING_RATIO,
+    WeldReference,
+    cross,
+    quat_conj,
+    quat_mul,
+    rotate,
+    rotate_back,
+    rotation_matrix,
+    rotation_vector,
+    weld_stiffness,
 )  # fmt: skip
 from pipeline.crosssim.world import GRAVITY, BulletWorld, to_wxyz
 from pipeline.sim import ur3e_constants as UR
