@@ -427,6 +427,7 @@ stages:
       - pipeline/sim/object_geometry.py
       - pipeline/sim/object_kinds.py
       - pipeline/sim/objects.py
+      - pipeline/sim/observation.py
       - pipeline/sim/physics.py
       - pipeline/sim/scenes.py
       - pipeline/sim/success.py
@@ -1097,6 +1098,7 @@ stages:
       - pipeline/sim/object_geometry.py
       - pipeline/sim/object_kinds.py
       - pipeline/sim/objects.py
+      - pipeline/sim/observation.py
       - pipeline/sim/physics.py
       - pipeline/sim/scenes.py
       - pipeline/sim/success.py

@@ -5,7 +5,9 @@ write it) is loaded once per process; each tick the env observation becomes the 
 policy was trained on (`pipeline.data.recording.observation_features`, the same code that recorded
 its dataset: hand-only state for a hand policy, [arm | hand] for an arm-hand one), goes through
 the preprocessor, `select_action` (which replans a chunk every `n_action_steps`) and the
-postprocessor. A policy that reads `observation.tactile.latent` gets it from the tactile latent step
+postprocessor. For DexVLA the slot plans itself: a chunk's first `n_action_steps` actions are
+post-processed together when it is planned (the same bits as LeRobot's per-tick path, tested), and
+the ticks between read nothing (`reads_observation`: no render, no taxels). A policy that reads `observation.tactile.latent` gets it from the tactile latent step
 in its preprocessor (`pipeline.policies.tactile_features`), the same featurisation that wrote its
 training dataset: the step saved with the checkpoint, or one built from `tactile_encoder` and put
 first. DexGrasp-VLA is the hand case. For pi_uni in both slots, load it once
@@ -16,6 +18,7 @@ action per observation (the registry factories each load their own wrapper, for 
 from __future__ import annotations
 
 import functools
+from collections import deque
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -23,10 +26,10 @@ from typing import Any
 import numpy as np
 import torch
 
-import pipeline.policies.dexvla  # noqa: F401  (registers the dexvla policy type with LeRobot)
 from pipeline.data.recording import observation_features
 from pipeline.data.schema import ACTION, OBS_IMAGES_PREFIX, OBS_STATE, OBS_TACTILE_LATENT
 from pipeline.errors import ConfigError
+from pipeline.policies.dexvla import DexVLAPolicy
 from pipeline.policies.tactile_features import TactileLatentStep, find_step, with_step
 from pipeline.sim.hands.spec import HandSpec
 
@@ -86,10 +89,16 @@ class LeRobotPolicy:
         self.action_dim = int(policy.config.output_features[ACTION].shape[0])
         self._generator = torch.Generator()
         self._last: tuple[int, np.ndarray] | None = None
+        # DexVLA replans a chunk every n_action_steps and queues its first n: here the n are post-processed
+        # together when planned (the unnormaliser is element-wise: each gets the bits it gets alone), not one
+        # LeRobot pipeline call per tick. Any other policy keeps its own select_action.
+        self._chunked = isinstance(policy, DexVLAPolicy)
+        self._planned: deque[np.ndarray] = deque()
 
     def reset(self, seed: int | None = None) -> None:
         """Drop the planned chunk; `seed` re-seeds the flow-matching noise."""
         self.policy.reset()
+        self._planned.clear()
         self._last = None
         if seed is not None:
             self._generator.manual_seed(int(seed))
@@ -97,6 +106,8 @@ class LeRobotPolicy:
     def reads_observation(self) -> bool:
         """Whether the next `act` reads the observation: a chunked policy (DexVLA) reads it only when
         its queue of planned actions is empty; a rollout renders the cameras only then."""
+        if self._chunked:
+            return not self._planned
         queue = getattr(self.policy, "_action_queue", None)
         return queue is None or len(queue) == 0
 
@@ -104,6 +115,12 @@ class LeRobotPolicy:
         """The policy's (A,) action for this observation, computed once per observation object."""
         if self._last is not None and self._last[0] == id(obs):
             return self._last[1]
+        if self._chunked:
+            if not self._planned:
+                self._plan(obs)
+            out = self._planned.popleft()
+            self._last = (id(obs), out)
+            return out
         if not self.reads_observation():  # the next planned action: no frame to build, no noise to draw
             action = self.post(self.policy.select_action({}))
         else:
@@ -114,6 +131,15 @@ class LeRobotPolicy:
         out = action.reshape(-1).detach().cpu().numpy().astype(np.float64)
         self._last = (id(obs), out)
         return out
+
+    def _plan(self, obs: Mapping[str, np.ndarray]) -> None:
+        """A DexVLA chunk for this observation: its first n_action_steps actions, post-processed, queued."""
+        frame = self._frame(obs)
+        with torch.random.fork_rng(devices=[]):
+            _seed_noise(self.policy, int(torch.randint(0, 2**31 - 1, (1,), generator=self._generator)))
+            chunk = self.policy.predict_action_chunk(self.pre(frame))[:, : self.policy.config.n_action_steps]
+            actions = self.post(chunk)  # (1, n, A)
+        self._planned.extend(actions[0].detach().cpu().numpy().astype(np.float64))
 
     def _frame(self, obs: Mapping[str, np.ndarray]) -> dict[str, Any]:
         arm = "arm_qpos" in obs and int(self.policy.config.input_features[OBS_STATE].shape[0]) == ARM_DOF + len(obs["hand_qpos"])

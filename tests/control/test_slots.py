@@ -43,8 +43,9 @@ def _encoder(tmp_path) -> str:
     return str(TactileEncoder.create(TactileAEConfig(), HandDims.of(HAND).map_shape, np.ones(3, np.float32), seed=0).save(tmp_path / "ae.pt"))
 
 
-def _dexvla(tmp_path, arm: bool) -> str:
-    """A tiny DexVLA checkpoint reading what the env gives: wrist camera, state, force and latent tactile."""
+def _dexvla(tmp_path, arm: bool, action_stats: bool = False) -> str:
+    """A tiny DexVLA checkpoint reading what the env gives: wrist camera, state, force and latent tactile.
+    action_stats: actions unnormalised with a mean and std other than 0 and 1."""
     from lerobot.configs import FeatureType, PolicyFeature
     from lerobot.policies.factory import make_pre_post_processors
 
@@ -70,8 +71,11 @@ def _dexvla(tmp_path, arm: bool) -> str:
     policy = DexVLAPolicy(config)
     stats = {k: {"mean": torch.zeros(ft.shape[-1]), "std": torch.ones(ft.shape[-1])} for k, ft in
              {**config.input_features, **config.output_features}.items() if ft.type is not FeatureType.VISUAL}  # fmt: skip
+    if action_stats:
+        n = len(names)
+        stats["action"] = {"mean": torch.linspace(-0.3, 0.7, n), "std": torch.linspace(0.2, 1.3, n)}
     pre, post = make_pre_post_processors(config, dataset_stats=stats)
-    out = tmp_path / ("armhand" if arm else "hand")
+    out = tmp_path / ("armhand" if arm else "hand") / ("scaled" if action_stats else "unit")
     for thing in (policy, pre, post):
         thing.save_pretrained(out)
     return str(out)
@@ -135,3 +139,32 @@ def test_a_cpu_policys_noise_is_seeded_as_torch_manual_seed_seeds_it():
         ours = torch.randn(3, 16, 12)
         torch.manual_seed(seed)
         assert torch.equal(ours, torch.randn(3, 16, 12))
+
+
+def test_the_dexvla_slot_acts_as_lerobots_select_action(catalog, tmp_path):
+    """The slot post-processes each DexVLA chunk once, when planned; every action equals LeRobot's own path,
+    post(select_action(pre(frame))) each tick, bit for bit (same noise seeds, unnormalised with real stats)."""
+    from pipeline.policies.lerobot_slot import _seed_noise, load_policy
+
+    path = _dexvla(tmp_path, arm=False, action_stats=True)
+    slot = load_policy(path, TASK, tactile_encoder=_encoder(tmp_path), seed=3)
+    policy, pre, post = slot.policy, slot.pre, slot.post
+    env = DexEnv(SIM, catalog, EnvOptions(mode="handheld", scene="single", split="hand_train"))
+    obs, _ = env.reset(seed=2)
+    generator = torch.Generator().manual_seed(3)
+    policy.reset()
+    reads = 0
+    for tick in range(8):
+        reads += slot.reads_observation()
+        assert slot.reads_observation() == (tick % policy.config.n_action_steps == 0), tick
+        ours = slot.act(obs)
+        if not policy._action_queue:
+            with torch.random.fork_rng(devices=[]):
+                _seed_noise(policy, int(torch.randint(0, 2**31 - 1, (1,), generator=generator)))
+                theirs = post(policy.select_action(pre(slot._frame(obs))))
+        else:
+            theirs = post(policy.select_action({}))
+        np.testing.assert_array_equal(ours, theirs.reshape(-1).numpy().astype(np.float64), err_msg=f"tick {tick}")
+        obs, *_ = env.step({"hand": ours})
+    env.close()
+    assert reads == 3
