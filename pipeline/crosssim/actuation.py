@@ -153,8 +153,8 @@ class SoftWeld:
         # (I + dt (B + dt K) M^-1)^-1 K = W  <=>  K = (W + dt B M^-1 W) (I - dt^2 M^-1 W)^-1
         K = (W + dt * B @ Minv @ W) @ np.linalg.inv(np.eye(6) - dt**2 * Minv @ W)
         gain = np.linalg.inv(np.eye(6) + dt * (B + dt * K) @ Minv)
-        self.S, self.D = gain @ K, gain @ (B + dt * K)
-        self._S, self._D = tuple(self.S.tolist()), tuple(self.D.tolist())  # the per-step wrench runs on floats
+        # the rows of S and D as floats: the per-step wrench runs on them
+        self.S, self.D = tuple((gain @ K).tolist()), tuple((gain @ (B + dt * K)).tolist())
         self.static_stiffness = want  # N/m, N m/rad along hand x, y, z (force, torque)
         self.reference = WeldReference(hand, self.target, dt)  # what the spring pulls towards
 
@@ -188,7 +188,7 @@ class SoftWeld:
         om = ref.omega
         v = (*rotate_back(R, (lin[0] - goal_vel[0], lin[1] - goal_vel[1], lin[2] - goal_vel[2])),
              *rotate_back(R, (ang[0] - om[0], ang[1] - om[1], ang[2] - om[2])))  # fmt: skip
-        wrench = [_dot6(srow, e) - _dot6(drow, v) for srow, drow in zip(self._S, self._D)]  # hand frame, at the COM
+        wrench = [_dot6(srow, e) - _dot6(drow, v) for srow, drow in zip(self.S, self.D)]  # hand frame, at the COM
         c.applyExternalForce(w.robot, -1, rotate(R, (wrench[0], wrench[1], wrench[2])), com, pb.WORLD_FRAME)
         c.applyExternalTorque(w.robot, -1, rotate(R, (wrench[3], wrench[4], wrench[5])), pb.WORLD_FRAME)
 
