@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import atexit
+import os
 import sys
+import threading
 from collections.abc import Callable
-from typing import TypeVar
-
-T = TypeVar("T")
+from typing import Any, NoReturn
 
 
 class DexcopilotError(Exception):
@@ -37,12 +38,42 @@ class DatasetError(DexcopilotError):
     """A dataset failed validation (schema, shapes, NaN, timestamps)."""
 
 
-def exit_on_error(main: Callable[[], T]) -> T:
-    """Run an entry point (a stage, a benchmark, a CLI): a DexcopilotError (a bad param, a missing or
-    damaged input, also one raised in a worker process) ends it with one `error: ...` line on stderr
-    and exit status 2, without a traceback; anything else is a bug and keeps its traceback."""
+def exit_on_error(main: Callable[[], Any]) -> NoReturn:
+    """Run an entry point (a stage, a benchmark, a CLI) and end the process: a DexcopilotError (a bad param, a
+    missing or damaged input, also one raised in a worker process) ends it with one `error: ...` line on
+    stderr and exit status 2, without a traceback; anything else is a bug and keeps its traceback. When
+    `main` returns, the process ends through `end_process`, with `main`'s result as the status if it is an
+    int (0 otherwise)."""
     try:
-        return main()
+        result = main()
     except DexcopilotError as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
+    end_process(result if isinstance(result, int) and not isinstance(result, bool) else 0)
+
+
+def end_process(status: int = 0) -> NoReturn:
+    """End this process with `status`, skipping the interpreter's teardown.
+
+    Once torch and LeRobot are imported, tearing down the module graph takes about 1 s on this machine
+    kind, after the work is done, and every stage of a `dvc repro` pays it. What the teardown would do
+    that matters still happens: the exit handlers run (the pool's workers stopped, logging flushed,
+    temporary folders removed, `weakref.finalize` callbacks) and stdout and stderr are flushed. Outputs
+    are written and closed by the code that writes them, never left to a garbage collector.
+    While a non-daemon thread is still running, this is an ordinary `sys.exit`, which waits for it.
+    """
+    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
+        sys.exit(status)
+    _flush()
+    atexit._run_exitfuncs()
+    _flush()
+    os._exit(status)
+
+
+def _flush() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if stream is not None:
+                stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nothing more can reach it
+            pass

@@ -56,8 +56,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    import sys
-
     from pipeline.errors import exit_on_error
 
-    sys.exit(exit_on_error(main))
+    exit_on_error(main)
