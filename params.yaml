@@ -226,6 +226,7 @@ bench:
   repeats: 5            # blocks, each after a fresh grasp; the JSON reports medians
   parallel_episodes: 64 # hand-demo episodes per backend and worker count (bench_parallel)
   parallel_tasks: 200   # no-op tasks for the per-task overhead
+  parallel_rounds: 3    # bench_parallel: alternating rounds of 1 worker, 2 workers, Dask (median ratios)
   session_logs: 6       # teleop_demo sessions recorded in every log format (bench_session_logs)
   policy_iters: 200     # bench_policy: chunk inferences timed per path
   policy_e2e_steps: 8   # bench_policy: optimiser steps of each end-to-end training run

@@ -671,14 +671,15 @@ class BenchConfig:
     repeats: int = 5
     parallel_episodes: int = 64  # hand-demo episodes timed per backend and worker count
     parallel_tasks: int = 200  # no-op tasks for the per-task overhead
+    parallel_rounds: int = 3  # bench_parallel: rounds of the alternating 1-worker / 2-worker / Dask runs (median ratios)
     session_logs: int = 6  # teleop_demo sessions (alternately shared / full) recorded in every format
     policy_iters: int = 200  # bench_policy: chunk inferences timed per path
     policy_e2e_steps: int = 8  # bench_policy: optimiser steps of each end-to-end training run
     policy_rounds: int = 3  # bench_policy: rounds of the alternating end-to-end runs (the median is reported)
 
     def __post_init__(self) -> None:
-        counts = (self.ticks, self.repeats, self.parallel_episodes, self.parallel_tasks, self.session_logs, self.policy_iters,
-                  self.policy_e2e_steps, self.policy_rounds)  # fmt: skip
+        counts = (self.ticks, self.repeats, self.parallel_episodes, self.parallel_tasks, self.parallel_rounds, self.session_logs,
+                  self.policy_iters, self.policy_e2e_steps, self.policy_rounds)  # fmt: skip
         _check(min(counts) >= 1, "bench", "every count must be >= 1", counts)
 
 

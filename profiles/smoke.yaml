@@ -55,6 +55,7 @@ bench:
   repeats: 2
   parallel_episodes: 4
   parallel_tasks: 20
+  parallel_rounds: 1
   session_logs: 2
   policy_iters: 20
   policy_e2e_steps: 2
