@@ -907,6 +907,8 @@ stages:
       - bench.policy_iters
       - bench.policy_e2e_steps
       - bench.policy_rounds
+      - hand_vla.dropout
+      - pi_uni_probe.dropout
     outs:
       - reports/bench/policy.json:
           cache: false

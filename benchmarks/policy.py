@@ -6,6 +6,8 @@ tactile) and the arm-hand pi_uni-enhance (three cameras, instruction, arm + hand
 Training runs `pipeline.policies.train` end to end on a video dataset written by the project's writer,
 at one batch size, through each data path (decode per sample, frame cache, frozen-vision SFT on cached
 tokens), beside the compute-only rate; rows alternate over rounds so a load spike hits them alike.
+Each policy trains as the pipeline trains it: at the dropout of the stage that fine-tunes it (params
+`hand_vla.dropout`, `pi_uni_probe.dropout`) and with the trainer's optimiser (`pipeline.policies.train`).
 `--sft-study STEPS` adds the validation-loss comparison of frozen-vision SFT against full fine-tuning.
 """
 
@@ -37,6 +39,7 @@ from pipeline.params import load_params  # noqa: E402
 from pipeline.paths import BENCH_POLICY  # noqa: E402
 from pipeline.policies.dexvla import DexVLAConfig, DexVLAPolicy, synthetic  # noqa: E402
 from pipeline.policies.dexvla.modeling_dexvla import cpu_has_bf16  # noqa: E402
+from pipeline.policies.train import _optimizer as trainer_optimizer  # noqa: E402  (the optimiser train() builds)
 from pipeline.policies.train import train  # noqa: E402
 
 IMAGE_HW = (96, 128)
@@ -46,13 +49,20 @@ POLICIES: dict[str, dict[str, Any]] = {
         arm=False,
         cameras=("wrist",),
         config=dict(cameras=["wrist"], tactile="force_spatial", feature_enhancement=False),
+        trained_by="hand_vla",  # the stage whose params (dropout) it trains with
     ),
     "arm_hand_pi_uni_enhance": dict(
         arm=True,
         cameras=("scene_left", "scene_right", "wrist"),
         config=dict(cameras=["scene_left", "scene_right", "wrist"], tactile="none", feature_enhancement=True),
+        trained_by="pi_uni_probe",
     ),
 }
+
+
+def as_trained(spec: dict[str, Any], params: Any) -> dict[str, Any]:
+    """`spec` at the dropout of the stage that fine-tunes the policy (the pipeline trains nothing at DexVLA's default)."""
+    return {**spec, "config": {**spec["config"], "dropout": getattr(params, spec["trained_by"]).dropout}}
 
 
 def _policy(spec: dict[str, Any]) -> DexVLAPolicy:
@@ -146,7 +156,7 @@ def bench_rollout_chunk(policy: DexVLAPolicy, n: int) -> dict[str, float]:
 
 def bench_train_step(policy: DexVLAPolicy, batch_size: int, n: int) -> dict[str, float]:
     batch = _batch(policy.config, batch_size)
-    optimizer = policy.config.get_optimizer_preset().build(policy.get_optim_params())
+    optimizer = trainer_optimizer(policy.config.get_optimizer_preset(), policy.get_optim_params(), "cpu")
     policy.train()
     times = []
     for i in range(n + 2):
@@ -226,13 +236,12 @@ def bench_data_paths(
     }
 
 
-def sft_study(steps: int, batch_size: int, workdir: Path) -> dict[str, Any]:
+def sft_study(steps: int, batch_size: int, workdir: Path, spec: dict[str, Any]) -> dict[str, Any]:
     """Validation loss of frozen-vision SFT (1 and 4 cached views, fp32 and bf16) against full fine-tuning, hand policy.
 
     A base model is trained on one synthetic video dataset; each variant fine-tunes it for `steps` on
     another (other seed: new targets and hand closures), validated on 2 held-out episodes.
     """
-    spec = POLICIES["hand_dexgrasp_vla"]
     data = {}
     for role, seed in (("base", 10), ("task", 11)):
         data[role] = workdir / f"study_{role}"
@@ -258,7 +267,8 @@ HEADLINE = tuple(f"policies.{name}.chunk_inference_ms.optimised.median" for name
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    bench = load_params().bench  # the defaults of the sizes below (the smoke profile makes them small)
+    params = load_params()
+    bench = params.bench  # the defaults of the sizes below (the smoke profile makes them small)
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path(BENCH_POLICY.report), help="the full report; its headline figures go beside it as <name>.metrics.json")
     parser.add_argument("--inference-iters", type=int, default=bench.policy_iters)
@@ -277,6 +287,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     results: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, spec in POLICIES.items():
+            spec = as_trained(spec, params)
             policy = _policy(spec)
             cfg = policy.config
             entry: dict[str, Any] = {
@@ -302,13 +313,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                     name, spec, args.batch_size, args.e2e_steps, args.rounds, Path(tmp)
                 )
             results[name] = entry
-        study = sft_study(args.sft_study, args.batch_size, Path(tmp)) if args.sft_study else None
+        study = sft_study(args.sft_study, args.batch_size, Path(tmp), as_trained(POLICIES["hand_dexgrasp_vla"], params)) if args.sft_study else None
     report = {
         "policies": results,
         **({"sft_study": study} if study else {}),
         "meta": {
             "what": (
-                "DexVLA default size, one core (torch.set_num_threads(1)). chunk_inference_ms: one "
+                "DexVLA default size, one core (torch.set_num_threads(1)), each policy at the dropout of the "
+                "stage that fine-tunes it (config.dropout) and with the trainer's fused AdamW. chunk_inference_ms: one "
                 "predict_action_chunk (K Euler steps) at batch 1 on a preprocessed observation, optimised "
                 "and reference path alternating; chunk_with_processors_ms: raw frame through "
                 "pre/postprocessors too. train_step: forward, backward and AdamW step on in-memory batches "
