@@ -229,5 +229,5 @@ bench:
   parallel_rounds: 3    # bench_parallel: alternating rounds of 1 worker, 2 workers, Dask (median ratios)
   session_logs: 6       # teleop_demo sessions recorded in every log format (bench_session_logs)
   policy_iters: 200     # bench_policy: chunk inferences timed per path
-  policy_e2e_steps: 8   # bench_policy: optimiser steps of each end-to-end training run
+  policy_e2e_steps: 16  # bench_policy: optimiser steps of each end-to-end training run
   policy_rounds: 3      # bench_policy: rounds of the alternating end-to-end runs (median reported)

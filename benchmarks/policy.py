@@ -175,6 +175,26 @@ def bench_train_step(policy: DexVLAPolicy, batch_size: int, n: int) -> dict[str,
     }
 
 
+Run = tuple[float, float, float]  # one end-to-end run: samples/s (wall clock), compute samples/s, cache build s
+
+
+def round_ratios(runs: dict[str, list[Run]]) -> dict[str, float]:
+    """The data-path ratios, each the median over rounds of the ratio inside one round (the rows of a round
+    run back to back, so they share the machine's spell; `decode` has one round, paired with the first)."""
+
+    def ratio(row: str, field: int, over: str = "frame_cache", over_field: int = 1) -> float:
+        return statistics.median(a[field] / b[over_field] for a, b in zip(runs[row], runs[over], strict=False))
+
+    return {
+        "frame_cache_over_compute": round(ratio("frame_cache", 0), 3),
+        "decode_over_compute": round(ratio("decode", 0), 3),
+        "frame_cache_over_decode": round(ratio("frame_cache", 0, "decode", 0), 1),
+        "sft_compute_over_full_compute": round(ratio("sft_frozen_vision", 1), 2),
+        "sft_wall_over_full_compute": round(ratio("sft_frozen_vision", 0), 2),
+        "sft_bf16_compute_over_full_compute": round(ratio("sft_frozen_vision_bf16", 1), 2),
+    }
+
+
 def bench_data_paths(
     name: str, spec: dict[str, Any], batch_size: int, steps: int, rounds: int, workdir: Path
 ) -> dict[str, Any]:
@@ -198,7 +218,7 @@ def bench_data_paths(
         "sft_frozen_vision": (dict(freeze_vision=True), cache, steps),
         "sft_frozen_vision_bf16": (dict(freeze_vision=True, train_autocast="auto"), cache, steps),
     }
-    runs: dict[str, list[Any]] = {k: [] for k in paths}
+    runs: dict[str, list[Run]] = {k: [] for k in paths}
     for r in range(rounds):
         for row, (extra, frame_cache, n_steps) in paths.items():
             if row == "decode" and r:  # seconds per sample: one round says it
@@ -214,6 +234,7 @@ def bench_data_paths(
             "steps": paths[row][2],
             "cache_build_s": round(got[0][2], 2),
             "samples_per_s_by_round": [round(x[0], 1) for x in got],
+            "compute_samples_per_s_by_round": [round(x[1], 1) for x in got],
         }
         for row, got in runs.items()
     }
@@ -225,14 +246,7 @@ def bench_data_paths(
         "batch_size": batch_size,
         "rounds": rounds,
         "rows": rows,
-        "ratios": {
-            "frame_cache_over_compute": round(rows["frame_cache"]["samples_per_s"] / compute, 3),
-            "decode_over_compute": round(rows["decode"]["samples_per_s"] / compute, 3),
-            "frame_cache_over_decode": round(rows["frame_cache"]["samples_per_s"] / rows["decode"]["samples_per_s"], 1),
-            "sft_compute_over_full_compute": round(rows["sft_frozen_vision"]["compute_samples_per_s"] / compute, 2),
-            "sft_wall_over_full_compute": round(rows["sft_frozen_vision"]["samples_per_s"] / compute, 2),
-            "sft_bf16_compute_over_full_compute": round(rows["sft_frozen_vision_bf16"]["compute_samples_per_s"] / compute, 2),
-        },
+        "ratios": round_ratios(runs),
     }
 
 
