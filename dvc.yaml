@@ -754,7 +754,8 @@ stages:
       - pipeline/sim
     params:
       - sim
-      - bench
+      - bench.ticks
+      - bench.repeats
     outs:
       - reports/bench/sim.json:
           cache: false
@@ -958,7 +959,9 @@ stages:
       - seed
       - sim
       - hand_demos
-      - bench
+      - bench.parallel_episodes
+      - bench.parallel_tasks
+      - bench.parallel_rounds
     outs:
       - reports/bench/parallel.json:
           cache: false
@@ -1015,7 +1018,7 @@ stages:
       - hand_demos
       - teleop
       - teleop_demo
-      - bench
+      - bench.session_logs
     outs:
       - reports/bench/session_logs.json:
           cache: false
