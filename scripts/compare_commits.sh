@@ -8,6 +8,11 @@ if [ $# -lt 1 ] || [ $# -gt 2 ]; then
   exit 2
 fi
 cd "$(dirname "$0")/.."
+# the project's environment (scripts/setup.sh) whether or not it is activated
+if [ -x .venv/bin/python ]; then PATH="$PWD/.venv/bin:$PATH"; fi
+for tool in python dvc; do
+  command -v "$tool" >/dev/null || { echo "$0: '$tool' not found: run 'bash scripts/setup.sh' first" >&2; exit 2; }
+done
 python -m pipeline.reports.compare "$1" "${2:-HEAD}"
 echo
 dvc metrics diff "$1" "${2:-HEAD}" --precision 4
