@@ -311,8 +311,12 @@ class SignalGate:
     header and its data leaves a log no reader opens.
 
     The gate's handler stands in for the program's while at least one recorder is open (`open` /
-    `close`, counted), so a held block costs a counter, not a handler swap. Signals are handled in the
-    main thread only: elsewhere (a Dask worker's task thread) the gate does nothing."""
+    `close`, counted), so a held block costs a counter, not a handler swap. What it stands in for is
+    read when a recorder opens and the gate's handler is not the one installed (the first recorder, or
+    a program that set its own handler meanwhile): a handler is never forwarded to from memory of an
+    earlier recorder. A signal the process ignores (SIG_IGN: a job started in the background by a
+    non-interactive shell, `nohup`) stays ignored; the gate never installs itself for it. Signals are
+    handled in the main thread only: elsewhere (a Dask worker's task thread) the gate does nothing."""
 
     def __init__(self) -> None:
         self.users = self.depth = 0
@@ -322,8 +326,15 @@ class SignalGate:
     def open(self) -> None:
         if threading.current_thread() is not threading.main_thread():
             return
-        if self.users == 0:
-            self.saved = {s: signal.signal(s, self._handle) for s in HELD_SIGNALS}
+        for s in HELD_SIGNALS:
+            current = signal.getsignal(s)
+            if current == self._handle:
+                continue
+            if current == signal.SIG_IGN:
+                self.saved.pop(s, None)  # ignored: nothing to hold, nothing to forward
+                continue
+            self.saved[s] = current
+            signal.signal(s, self._handle)
         self.users += 1
 
     def close(self) -> None:
@@ -334,6 +345,7 @@ class SignalGate:
             for s, handler in self.saved.items():
                 if signal.getsignal(s) == self._handle:  # not replaced meanwhile by the program
                     signal.signal(s, handler)
+            self.saved = {}
 
     @contextmanager
     def held(self) -> Iterator[None]:

@@ -199,24 +199,86 @@ class InterruptingFile:
         return getattr(self._f, name)
 
 
+@pytest.fixture
+def python_ctrl_c():
+    """Ctrl-C raises KeyboardInterrupt, as in a Python program started from a terminal. A process started
+    with SIGINT ignored (a background job of a non-interactive shell, `nohup`) never gets Python's handler,
+    so a test that expects the interrupt states it rather than inheriting how the suite was launched."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
+def interrupting_open(monkeypatch, at_write: int) -> None:
+    monkeypatch.setattr(recorder, "open", lambda *a, **k: InterruptingFile(builtins.open(*a, **k), at_write), raising=False)
+
+
+def tick_until_interrupted(path: Path, ticks: list[int], **kw) -> None:
+    kw = dict(arm_joints=ARM, hand_joints=HAND, fingers=FINGERS, cameras=("wrist",), metadata={}, chunk_bytes=2048) | kw
+    with SessionRecorder(path, **kw) as rec:  # type: ignore[arg-type]
+        for i in range(200):
+            rec.tick(i / 30, obs(i / 30, ("wrist",)), np.zeros(6), np.zeros(12), 4, 3, False)
+            ticks.append(i)
+
+
+def labels_in(path: Path) -> int:
+    return sum(1 for _, channel, _ in make_reader(open(path, "rb")).iter_messages() if channel.topic == "/labels")
+
+
 @pytest.mark.parametrize("at_write", [5, 6, 12])  # the recorder's set-up makes 4 writes, each chunk 3
-def test_ctrl_c_while_a_chunk_is_written_leaves_a_readable_log(tmp_path: Path, monkeypatch, at_write: int) -> None:
+def test_ctrl_c_while_a_chunk_is_written_leaves_a_readable_log(tmp_path: Path, monkeypatch, python_ctrl_c, at_write: int) -> None:
     """Ctrl-C (or SIGTERM, a live session's) that lands while the writer writes a chunk waits until the
     chunk is whole, so the log closes with every finished tick (without holding: a damaged record)."""
-    path = tmp_path / "s.mcap"
-    kw = dict(arm_joints=ARM, hand_joints=HAND, fingers=FINGERS, cameras=("wrist",), metadata={}, chunk_bytes=2048)
-    ticks = 0
-    monkeypatch.setattr(recorder, "open", lambda *a, **k: InterruptingFile(builtins.open(*a, **k), at_write), raising=False)
+    path, ticks = tmp_path / "s.mcap", []
+    interrupting_open(monkeypatch, at_write)
     with pytest.raises(KeyboardInterrupt):
-        with SessionRecorder(path, **kw) as rec:  # type: ignore[arg-type]
-            for i in range(200):
-                rec.tick(i / 30, obs(i / 30, ("wrist",)), np.zeros(6), np.zeros(12), 4, 3, False)
-                ticks += 1
+        tick_until_interrupted(path, ticks)
     meta = session_metadata(path)  # a damaged record would raise here
-    labels = sum(1 for _, channel, _ in make_reader(open(path, "rb")).iter_messages() if channel.topic == "/labels")
     assert meta["summary"]["log.error"].startswith("KeyboardInterrupt")
-    assert meta["summary"]["log.n_ticks"] == labels == ticks + 1  # the tick Ctrl-C landed in is whole, and kept
+    assert meta["summary"]["log.n_ticks"] == labels_in(path) == len(ticks) + 1  # the tick Ctrl-C landed in is whole, and kept
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is back
+
+
+def test_an_ignored_ctrl_c_stays_ignored(tmp_path: Path, monkeypatch) -> None:
+    """A process that ignores SIGINT (started in the background by a script) records on through it: the
+    gate never stands in for an ignored signal, and leaves it ignored."""
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        path, ticks = tmp_path / "s.mcap", []
+        interrupting_open(monkeypatch, 6)
+        tick_until_interrupted(path, ticks)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, before)
+    meta = session_metadata(path)
+    assert "log.error" not in meta["summary"] and meta["summary"]["log.n_ticks"] == labels_in(path) == len(ticks) == 200
+
+
+class Stop(Exception):
+    pass
+
+
+def test_a_handler_set_while_a_recorder_is_open_gets_the_signal(tmp_path: Path, monkeypatch, python_ctrl_c) -> None:
+    """A program that installs its own SIGINT handler while a log is open (a recorder it never closed,
+    then a second one) still gets Ctrl-C, after the chunk being written is whole: the gate forwards to
+    the handler installed when it last took over, never one remembered from an earlier recorder."""
+    kw = dict(arm_joints=ARM, hand_joints=HAND, fingers=FINGERS, cameras=(), metadata={})
+    left_open = SessionRecorder(tmp_path / "a.mcap", **kw)  # type: ignore[arg-type]
+    calls = []
+
+    def handler(signum, frame):
+        calls.append(signum)
+        raise Stop
+
+    signal.signal(signal.SIGINT, handler)
+    path, ticks = tmp_path / "b.mcap", []
+    interrupting_open(monkeypatch, 6)
+    with pytest.raises(Stop):
+        tick_until_interrupted(path, ticks)
+    left_open.close()
+    assert calls == [signal.SIGINT]
+    assert session_metadata(path)["summary"]["log.n_ticks"] == labels_in(path) == len(ticks) + 1
+    assert signal.getsignal(signal.SIGINT) is handler  # the program's own handler, back in place
 
 
 def test_misuse_is_refused(tmp_path: Path) -> None:
