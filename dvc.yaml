@@ -321,6 +321,7 @@ stages:
   hand_vla_features:
     cmd: python -m stages.hand_vla_features
     deps:
+      - pipeline/data/read.py
       - data/hand_vla_demos
       - models/tactile_ae/encoder.pt
       - pipeline/__init__.py
@@ -361,6 +362,9 @@ stages:
   base_data:
     cmd: python -m stages.base_data
     deps:
+      - pipeline/teleop/noise.py
+      - pipeline/sim/kinematics.py
+      - pipeline/rollout/attempts.py
       - pipeline/artifacts.py
       - pipeline/codegraph.py
       - pipeline/config.py
@@ -909,7 +913,7 @@ stages:
       - bench.policy_e2e_steps
       - bench.policy_rounds
       - hand_vla.dropout
-      - pi_uni_probe.dropout
+      - pi_uni.dropout
     outs:
       - reports/bench/policy.json:
           cache: false
@@ -972,6 +976,7 @@ stages:
   bench_session_logs:
     cmd: python -m benchmarks.session_logs
     deps:
+      - pipeline/data/hf_features.py
       - data/objects/catalog.parquet
       - benchmarks/__init__.py
       - benchmarks/probe.py
@@ -1026,44 +1031,37 @@ stages:
       - reports/bench/session_logs.metrics.json:
           cache: false
 
-  pi_uni_probe:
-    cmd: python -m stages.pi_uni_probe
+  sa_demos:
+    cmd: python -m stages.sa_demos
     deps:
+      - pipeline/__init__.py
       - pipeline/artifacts.py
       - pipeline/codegraph.py
       - pipeline/config.py
       - pipeline/control
       - pipeline/data/__init__.py
-      - pipeline/data/derive.py
       - pipeline/data/episodes.py
       - pipeline/data/hf_features.py
       - pipeline/data/lerobot_stats.py
       - pipeline/data/lerobot_writer.py
-      - pipeline/data/read.py
+      - pipeline/data/mcap_convert.py
+      - pipeline/data/publish.py
       - pipeline/data/recording.py
       - pipeline/data/schema.py
       - pipeline/data/validate.py
       - pipeline/errors.py
       - pipeline/eval/__init__.py
-      - pipeline/eval/pi_uni_probe.py
       - pipeline/eval/stats.py
       - pipeline/guard.py
-      - pipeline/operators/__init__.py
-      - pipeline/operators/hand_teleop.py
-      - pipeline/operators/tremor.py
-      - pipeline/operators/vr_operator.py
-      - pipeline/operators/workload.py
-      - pipeline/parallel/__init__.py
-      - pipeline/parallel/dask.py
+      - pipeline/operators
+      - pipeline/parallel
       - pipeline/params.py
       - pipeline/paths.py
       - pipeline/policies/__init__.py
       - pipeline/policies/dexvla/__init__.py
-      - pipeline/policies/dexvla/action_chunks.py
       - pipeline/policies/dexvla/configuration_dexvla.py
       - pipeline/policies/dexvla/enhancement.py
       - pipeline/policies/dexvla/features.py
-      - pipeline/policies/dexvla/finetune.py
       - pipeline/policies/dexvla/flow_matching.py
       - pipeline/policies/dexvla/language.py
       - pipeline/policies/dexvla/modeling_dexvla.py
@@ -1072,23 +1070,28 @@ stages:
       - pipeline/policies/dexvla/token_cache.py
       - pipeline/policies/dexvla/transformer.py
       - pipeline/policies/dexvla/vision.py
-      - pipeline/policies/frame_cache.py
       - pipeline/policies/hand_data.py
       - pipeline/policies/lerobot_slot.py
       - pipeline/policies/lstm_hand.py
-      - pipeline/policies/pretrain.py
-      - pipeline/policies/state_policy.py
       - pipeline/policies/tactile_ae.py
-      - pipeline/policies/tactile_dataset.py
       - pipeline/policies/tactile_features.py
-      - pipeline/policies/train.py
-      - pipeline/policies/training.py
+      - pipeline/reports/__init__.py
+      - pipeline/reports/collection.py
+      - pipeline/reports/sa_demos.py
+      - pipeline/reports/success.py
+      - pipeline/reports/teleop_demo.py
       - pipeline/rollout/__init__.py
+      - pipeline/rollout/attempts.py
       - pipeline/rollout/collect.py
+      - pipeline/rollout/hand_demo.py
       - pipeline/rollout/pick_place.py
+      - pipeline/rollout/replay.py
+      - pipeline/rollout/sa_demos.py
+      - pipeline/rollout/teleop_demo.py
       - pipeline/seeding.py
       - pipeline/sessionlog/__init__.py
       - pipeline/sessionlog/format.py
+      - pipeline/sessionlog/reader.py
       - pipeline/sessionlog/recorder.py
       - pipeline/sessionlog/schemas.py
       - pipeline/sessionlog/video.py
@@ -1100,6 +1103,7 @@ stages:
       - pipeline/sim/hand.py
       - pipeline/sim/hands
       - pipeline/sim/health.py
+      - pipeline/sim/kinematics.py
       - pipeline/sim/object_geometry.py
       - pipeline/sim/object_kinds.py
       - pipeline/sim/objects.py
@@ -1115,14 +1119,13 @@ stages:
       - pipeline/teleop/copilot.py
       - pipeline/teleop/mapping.py
       - pipeline/teleop/messages.py
+      - pipeline/teleop/noise.py
       - pipeline/teleop/session.py
-      - data/teleop_demo/shared_autonomy
-      - models/base_model/pretrained_model
-      - data/objects/catalog.parquet
-      - pipeline/__init__.py
       - stages/__init__.py
       - stages/_common.py
-      - stages/pi_uni_probe.py
+      - stages/sa_demos.py
+      - models/hand_vla/force_spatial/pretrained_model
+      - data/objects/catalog.parquet
     params:
       - seed
       - sim
@@ -1136,16 +1139,413 @@ stages:
       - teleop_demo.operator_misjudge_m
       - teleop_demo.operator_tremor_m
       - teleop_demo.operator_tremor_hz
-      - pi_uni_probe
+      - teleop_demo.log_epoch
+      - sa_demos
+      - operator_model
+      - pi_uni.action_space
     outs:
-      - models/pi_uni_probe
-      - reports/pi_uni_probe/report.json:
+      - data/sa_demos
+      - reports/sa_demos/report.json:
           cache: false
     metrics:
-      - reports/pi_uni_probe/metrics.json:
+      - reports/sa_demos/metrics.json:
           cache: false
-    plots:
-      - reports/pi_uni_probe/curve.csv:
+
+  pi_uni_data:
+    cmd: python -m stages.pi_uni_data
+    deps:
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/config.py
+      - pipeline/control/__init__.py
+      - pipeline/control/action_space.py
+      - pipeline/control/ik.py
+      - pipeline/control/trajectory.py
+      - pipeline/data/__init__.py
+      - pipeline/data/derive.py
+      - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
+      - pipeline/data/lerobot_stats.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/read.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/parallel
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/arm_hand_data.py
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/state_policy.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
+      - pipeline/policies/training.py
+      - pipeline/seeding.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/arm.py
+      - pipeline/sim/hand.py
+      - pipeline/sim/hands
+      - pipeline/sim/object_geometry.py
+      - pipeline/sim/object_kinds.py
+      - pipeline/sim/objects.py
+      - pipeline/sim/physics.py
+      - pipeline/sim/ur3e_constants.py
+      - pipeline/sim/world.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/pi_uni_data.py
+      - data/sa_demos/shared_autonomy
+      - models/tactile_ae/encoder.pt
+    params:
+      - sim.hand
+      - pi_uni.action_space
+    outs:
+      - data/pi_uni_data
+      - reports/pi_uni_data/report.json:
+          cache: false
+    metrics:
+      - reports/pi_uni_data/metrics.json:
+          cache: false
+
+  pi_uni_privileged:
+    cmd: python -m stages.pi_uni_privileged
+    deps:
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/derive.py
+      - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
+      - pipeline/data/lerobot_stats.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/publish.py
+      - pipeline/data/read.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/eval/__init__.py
+      - pipeline/eval/pi_uni.py
+      - pipeline/eval/stats.py
+      - pipeline/guard.py
+      - pipeline/operators
+      - pipeline/parallel
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/arm_hand_data.py
+      - pipeline/policies/dexvla/__init__.py
+      - pipeline/policies/dexvla/configuration_dexvla.py
+      - pipeline/policies/dexvla/enhancement.py
+      - pipeline/policies/dexvla/features.py
+      - pipeline/policies/dexvla/flow_matching.py
+      - pipeline/policies/dexvla/language.py
+      - pipeline/policies/dexvla/modeling_dexvla.py
+      - pipeline/policies/dexvla/processor_dexvla.py
+      - pipeline/policies/dexvla/tactile_routing.py
+      - pipeline/policies/dexvla/token_cache.py
+      - pipeline/policies/dexvla/transformer.py
+      - pipeline/policies/dexvla/vision.py
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/state_policy.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
+      - pipeline/policies/training.py
+      - pipeline/rollout/__init__.py
+      - pipeline/rollout/arm_hand_policy.py
+      - pipeline/rollout/collect.py
+      - pipeline/rollout/hand_demo.py
+      - pipeline/rollout/pick_place.py
+      - pipeline/seeding.py
+      - pipeline/sessionlog/__init__.py
+      - pipeline/sessionlog/format.py
+      - pipeline/sessionlog/recorder.py
+      - pipeline/sessionlog/schemas.py
+      - pipeline/sessionlog/video.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/arm.py
+      - pipeline/sim/cameras.py
+      - pipeline/sim/contacts.py
+      - pipeline/sim/env.py
+      - pipeline/sim/hand.py
+      - pipeline/sim/hands
+      - pipeline/sim/health.py
+      - pipeline/sim/kinematics.py
+      - pipeline/sim/object_geometry.py
+      - pipeline/sim/object_kinds.py
+      - pipeline/sim/objects.py
+      - pipeline/sim/observation.py
+      - pipeline/sim/physics.py
+      - pipeline/sim/scenes.py
+      - pipeline/sim/success.py
+      - pipeline/sim/tactile.py
+      - pipeline/sim/ur3e_constants.py
+      - pipeline/sim/world.py
+      - pipeline/teleop/__init__.py
+      - pipeline/teleop/arm_slot.py
+      - pipeline/teleop/copilot.py
+      - pipeline/teleop/mapping.py
+      - pipeline/teleop/messages.py
+      - pipeline/teleop/noise.py
+      - pipeline/teleop/session.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/pi_uni_privileged.py
+      - data/sa_demos/shared_autonomy
+      - data/objects/catalog.parquet
+    params:
+      - seed
+      - sim
+      - pi_uni.action_space
+      - pi_uni_privileged
+    outs:
+      - models/pi_uni_privileged
+      - reports/pi_uni_privileged/report.json:
+          cache: false
+    metrics:
+      - reports/pi_uni_privileged/metrics.json:
+          cache: false
+
+  pi_uni:
+    foreach: ${pi_uni.variants}
+    do:
+      cmd: python -m stages.pi_uni ${item}
+      deps:
+        - pipeline/__init__.py
+        - pipeline/artifacts.py
+        - pipeline/codegraph.py
+        - pipeline/config.py
+        - pipeline/control
+        - pipeline/data/__init__.py
+        - pipeline/data/derive.py
+        - pipeline/data/episodes.py
+        - pipeline/data/hf_features.py
+        - pipeline/data/lerobot_stats.py
+        - pipeline/data/lerobot_writer.py
+        - pipeline/data/publish.py
+        - pipeline/data/read.py
+        - pipeline/data/recording.py
+        - pipeline/data/schema.py
+        - pipeline/data/validate.py
+        - pipeline/errors.py
+        - pipeline/eval/__init__.py
+        - pipeline/eval/pi_uni.py
+        - pipeline/eval/stats.py
+        - pipeline/guard.py
+        - pipeline/operators
+        - pipeline/parallel
+        - pipeline/params.py
+        - pipeline/paths.py
+        - pipeline/policies/__init__.py
+        - pipeline/policies/dexvla/__init__.py
+        - pipeline/policies/dexvla/action_chunks.py
+        - pipeline/policies/dexvla/configuration_dexvla.py
+        - pipeline/policies/dexvla/enhancement.py
+        - pipeline/policies/dexvla/features.py
+        - pipeline/policies/dexvla/finetune.py
+        - pipeline/policies/dexvla/flow_matching.py
+        - pipeline/policies/dexvla/language.py
+        - pipeline/policies/dexvla/modeling_dexvla.py
+        - pipeline/policies/dexvla/processor_dexvla.py
+        - pipeline/policies/dexvla/tactile_routing.py
+        - pipeline/policies/dexvla/token_cache.py
+        - pipeline/policies/dexvla/transformer.py
+        - pipeline/policies/dexvla/vision.py
+        - pipeline/policies/frame_cache.py
+        - pipeline/policies/hand_data.py
+        - pipeline/policies/lerobot_slot.py
+        - pipeline/policies/lstm_hand.py
+        - pipeline/policies/pi_uni.py
+        - pipeline/policies/pi_uni_train.py
+        - pipeline/policies/pretrain.py
+        - pipeline/policies/state_policy.py
+        - pipeline/policies/tactile_ae.py
+        - pipeline/policies/tactile_dataset.py
+        - pipeline/policies/tactile_features.py
+        - pipeline/policies/train.py
+        - pipeline/policies/training.py
+        - pipeline/rollout/__init__.py
+        - pipeline/rollout/arm_hand_policy.py
+        - pipeline/rollout/collect.py
+        - pipeline/rollout/hand_demo.py
+        - pipeline/rollout/pick_place.py
+        - pipeline/seeding.py
+        - pipeline/sessionlog/__init__.py
+        - pipeline/sessionlog/format.py
+        - pipeline/sessionlog/recorder.py
+        - pipeline/sessionlog/schemas.py
+        - pipeline/sessionlog/video.py
+        - pipeline/sim/__init__.py
+        - pipeline/sim/arm.py
+        - pipeline/sim/cameras.py
+        - pipeline/sim/contacts.py
+        - pipeline/sim/env.py
+        - pipeline/sim/hand.py
+        - pipeline/sim/hands
+        - pipeline/sim/health.py
+        - pipeline/sim/kinematics.py
+        - pipeline/sim/object_geometry.py
+        - pipeline/sim/object_kinds.py
+        - pipeline/sim/objects.py
+        - pipeline/sim/observation.py
+        - pipeline/sim/physics.py
+        - pipeline/sim/scenes.py
+        - pipeline/sim/success.py
+        - pipeline/sim/tactile.py
+        - pipeline/sim/ur3e_constants.py
+        - pipeline/sim/world.py
+        - pipeline/teleop/__init__.py
+        - pipeline/teleop/arm_slot.py
+        - pipeline/teleop/copilot.py
+        - pipeline/teleop/mapping.py
+        - pipeline/teleop/messages.py
+        - pipeline/teleop/noise.py
+        - pipeline/teleop/session.py
+        - stages/__init__.py
+        - stages/_common.py
+        - stages/pi_uni.py
+        - data/pi_uni_data
+        - models/base_model/pretrained_model
+        - data/objects/catalog.parquet
+      params:
+        - seed
+        - sim
+        - pi_uni
+      outs:
+        - models/pi_uni/${item}
+        - reports/pi_uni/train/${item}/report.json:
+            cache: false
+      metrics:
+        - reports/pi_uni/train/${item}/metrics.json:
+            cache: false
+      plots:
+        - reports/pi_uni/train/${item}/curve.csv:
+            cache: false
+
+  pi_uni_eval:
+    cmd: python -m stages.pi_uni_eval
+    deps:
+      - pipeline/__init__.py
+      - pipeline/artifacts.py
+      - pipeline/codegraph.py
+      - pipeline/config.py
+      - pipeline/control
+      - pipeline/data/__init__.py
+      - pipeline/data/episodes.py
+      - pipeline/data/hf_features.py
+      - pipeline/data/lerobot_stats.py
+      - pipeline/data/lerobot_writer.py
+      - pipeline/data/mcap_convert.py
+      - pipeline/data/publish.py
+      - pipeline/data/recording.py
+      - pipeline/data/schema.py
+      - pipeline/data/validate.py
+      - pipeline/errors.py
+      - pipeline/eval/__init__.py
+      - pipeline/eval/pi_uni.py
+      - pipeline/eval/stats.py
+      - pipeline/guard.py
+      - pipeline/operators
+      - pipeline/parallel
+      - pipeline/params.py
+      - pipeline/paths.py
+      - pipeline/policies/__init__.py
+      - pipeline/policies/dexvla/__init__.py
+      - pipeline/policies/dexvla/configuration_dexvla.py
+      - pipeline/policies/dexvla/enhancement.py
+      - pipeline/policies/dexvla/features.py
+      - pipeline/policies/dexvla/flow_matching.py
+      - pipeline/policies/dexvla/language.py
+      - pipeline/policies/dexvla/modeling_dexvla.py
+      - pipeline/policies/dexvla/processor_dexvla.py
+      - pipeline/policies/dexvla/tactile_routing.py
+      - pipeline/policies/dexvla/token_cache.py
+      - pipeline/policies/dexvla/transformer.py
+      - pipeline/policies/dexvla/vision.py
+      - pipeline/policies/hand_data.py
+      - pipeline/policies/lerobot_slot.py
+      - pipeline/policies/lstm_hand.py
+      - pipeline/policies/state_policy.py
+      - pipeline/policies/tactile_ae.py
+      - pipeline/policies/tactile_features.py
+      - pipeline/policies/training.py
+      - pipeline/reports/__init__.py
+      - pipeline/reports/pi_uni.py
+      - pipeline/reports/success.py
+      - pipeline/rollout/__init__.py
+      - pipeline/rollout/arm_hand_policy.py
+      - pipeline/rollout/attempts.py
+      - pipeline/rollout/collect.py
+      - pipeline/rollout/hand_demo.py
+      - pipeline/rollout/pick_place.py
+      - pipeline/rollout/replay.py
+      - pipeline/rollout/sa_demos.py
+      - pipeline/rollout/teleop_demo.py
+      - pipeline/seeding.py
+      - pipeline/sessionlog/__init__.py
+      - pipeline/sessionlog/format.py
+      - pipeline/sessionlog/reader.py
+      - pipeline/sessionlog/recorder.py
+      - pipeline/sessionlog/schemas.py
+      - pipeline/sessionlog/video.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/arm.py
+      - pipeline/sim/cameras.py
+      - pipeline/sim/contacts.py
+      - pipeline/sim/env.py
+      - pipeline/sim/hand.py
+      - pipeline/sim/hands
+      - pipeline/sim/health.py
+      - pipeline/sim/kinematics.py
+      - pipeline/sim/object_geometry.py
+      - pipeline/sim/object_kinds.py
+      - pipeline/sim/objects.py
+      - pipeline/sim/observation.py
+      - pipeline/sim/physics.py
+      - pipeline/sim/scenes.py
+      - pipeline/sim/success.py
+      - pipeline/sim/tactile.py
+      - pipeline/sim/ur3e_constants.py
+      - pipeline/sim/world.py
+      - pipeline/teleop/__init__.py
+      - pipeline/teleop/arm_slot.py
+      - pipeline/teleop/copilot.py
+      - pipeline/teleop/mapping.py
+      - pipeline/teleop/messages.py
+      - pipeline/teleop/noise.py
+      - pipeline/teleop/session.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/pi_uni_eval.py
+      - models/pi_uni
+      - models/pi_uni_privileged
+      - models/hand_vla/force_spatial/pretrained_model
+      - reports/sa_demos/report.json
+      - data/objects/catalog.parquet
+    params:
+      - seed
+      - sim
+      - teleop
+      - sa_demos.copilot
+      - sa_demos.copilot_variant
+      - pi_uni.variants
+      - pi_uni.action_space
+      - pi_uni_eval
+    outs:
+      - reports/pi_uni/report.json:
+          cache: false
+      - reports/pi_uni/success.png:
+          cache: false
+    metrics:
+      - reports/pi_uni/metrics.json:
           cache: false
 
   bench_dag:
@@ -1160,7 +1560,12 @@ stages:
       - reports/hand_vla/train/none/report.json
       - reports/base_data/report.json
       - reports/base_model/report.json
-      - reports/pi_uni_probe/report.json
+      - reports/sa_demos/report.json
+      - reports/pi_uni_data/report.json
+      - reports/pi_uni_privileged/report.json
+      - reports/pi_uni/train/uni_origin/report.json
+      - reports/pi_uni/train/uni_enhance/report.json
+      - reports/pi_uni/report.json
       - reports/objects/report.json
       - reports/grasp_check/report.json
       - reports/hand_demos/report.json
@@ -1199,7 +1604,8 @@ stages:
   report:
     cmd: python -m stages.report
     deps:
-      - reports/pi_uni_probe/report.json
+      - reports/sa_demos/report.json
+      - reports/pi_uni/report.json
       - reports/hand_vla/report.json
       - reports/grasp_check/report.json
       - reports/lstm_hand_eval/report.json

@@ -171,18 +171,44 @@ crosssim_eval:            # hand policies in MuJoCo and its PyBullet twin on han
   mujoco_rerun: 3          # MuJoCo runs per policy made here; the rest are hand_vla_eval's rows, which these must reproduce
   workers: 0
 
-pi_uni_probe:             # early check: the arm-hand policy (enhance on, no tactile) from the base on teleop_demo's successes
-  steps: 2000
+pi_uni:                   # the end-to-end arm-hand VLA: one model per variant (dvc foreach), SFT from the base on data/pi_uni_data
+  variants: [uni_origin, uni_enhance]   # named configs in pipeline/policies/pi_uni.py (origin: no enhancement)
+  action_space: ee_delta    # joint_abs | joint_delta | ee_delta (hand-target increments through the teleop IK; docs/pi_uni.md)
+  enhancement_lambda: 0.2   # L_main + lambda (L_hand + L_arm)
+  steps: 3000
   batch_size: 32
   lr: 3.0e-4
-  val_episodes: 6
-  eval_every: 100
-  trials: 40                # closed-loop pick-and-place trials, arm_train objects, seeds of their own
-  split: arm_train
+  dropout: 0.0
+  val_episodes: 10          # the curve's validation loss only: checkpoints are chosen by rollouts
+  eval_every: 250
+  select_from: 1500         # checkpoints from this step on are scored in closed loop
+  select_trials: 20         # trials per checkpoint, arm_train objects, seeds of their own
+  select_max_time_s: 30.0
+  freeze_vision: true
+  workers: 0
+  torch_threads: 2
+
+pi_uni_privileged:        # the privileged-state reference: relative, current simulator state -> action chunks (no camera)
+  action_spaces: [joint_abs, joint_delta, ee_delta]   # one model each: the report's action-space comparison
+  hidden: 512
+  layers: 3
+  chunk: 16
+  n_action_steps: 8
+  steps: 3000
+  batch_size: 256
+  lr: 1.0e-3
+  check_trials: 40          # closed-loop trials per action space (arm_train, seeds of their own)
   max_time_s: 30.0
   workers: 0
-  dropout: 0.0              # replaces DexVLA's 0.05, as hand_vla.dropout (docs/dag_budget.md)
   torch_threads: 2
+
+pi_uni_eval:              # the evaluation plan of pi_uni (docs/pi_uni.md), fixed before any result
+  trials: [[arm_train, 80], [unseen, 120]]            # 200 paired trials per policy: 4 per object, seen and unseen
+  occlusion_trials: [[arm_train, 40], [unseen, 60]]   # the camera-occlusion protocol, pi_uni variants only
+  occlusion_cameras: [scene_left, scene_right]        # black from the grasp's start to the end; the wrist camera stays
+  occlusion_delay_s: 0.0
+  max_time_s: 30.0
+  workers: 0
 
 teleop:                   # the teleop stack: relative motion mapping limits and the live endpoint
   workspace_lo: [-0.20, -0.30, 0.02]   # m, world box the hand target is clamped to
@@ -198,7 +224,7 @@ teleop_demo:              # simulated VR operator picks and places every arm_tra
   repeats: 3              # sessions per object and variant
   variants: [shared, full]  # shared autonomy (force-adaptive copilot) | full teleoperation
   max_time_s: 30.0
-  render: true            # record the three cameras
+  render: false           # no cameras: the force-adaptive copilot's reference collection rate (pi_uni learns from sa_demos)
   workers: 0
   session_hours: 1.0     # modelled collection session for trajectories/hour/person
   operator_reaction_delay_s: [0.2, 0.45]
@@ -210,6 +236,24 @@ teleop_demo:              # simulated VR operator picks and places every arm_tra
   operator_tremor_m: [0.0005, 0.002]
   operator_tremor_hz: [6.0, 11.0]
   log_epoch: "2025-11-01T00:00:00Z"  # session time 0 in the MCAP logs (ISO 8601 UTC): Foxglove opens them at this date, reruns give identical files
+
+sa_demos:                 # shared autonomy as the paper ran it: the VR operator drives the arm, DexGrasp-VLA the hand; full teleop beside it
+  split: arm_train
+  max_objects: 0            # 0 = every object of the split
+  successes_per_object: 5   # the paper's 100 shared-autonomy demonstrations over 20 objects (and 100 full-teleop ones)
+  max_attempts_per_object: 12
+  variants: [shared, full]
+  copilot: lerobot          # lerobot: DexGrasp-VLA decides its grasps (wrist camera, touch) | force_adaptive: privileged trigger
+  copilot_variant: force_spatial
+  max_time_s: 30.0
+  noise_position_m: [0.0, 0.01]   # DART noise on the executed arm target, per attempt (std, horizontal)
+  noise_vertical_m: [0.0, 0.003]
+  noise_yaw_rad: [0.0, 0.02]
+  balance_sides: true       # attempts alternate the target region's side per object
+  round_grasp_along_reach: true   # round objects: fingers along the reach, not an invisible body axis
+  replay_gate: 0.95         # kept sessions replayed open loop must place again (joint_abs and pi_uni's action space)
+  workers: 0
+  session_hours: 1.0
 
 operator_model:           # operator time and workload model (docs/operator_model.md); simulated, not people
   reset_s: 12.0

@@ -1,6 +1,6 @@
 """The base model's dropout, measured -> reports/bench/base_dropout.json.
 
-The base model pretrains with DexVLA's default dropout (0.05); the hand VLA and pi_uni_probe train with
+The base model pretrains with DexVLA's default dropout (0.05); the hand VLA and pi_uni train with
 none since it cost a third of a step and bought nothing there (benchmarks/dropout.py, docs/dag_budget.md).
 Whether the base can go without it as well changes every model after it, so it is measured first, here,
 out of tree (nothing of the DAG's is written):

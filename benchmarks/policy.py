@@ -7,7 +7,7 @@ Training runs `pipeline.policies.train` end to end on a video dataset written by
 at one batch size, through each data path (decode per sample, frame cache, frozen-vision SFT on cached
 tokens), beside the compute-only rate; rows alternate over rounds so a load spike hits them alike.
 Each policy trains as the pipeline trains it: at the dropout of the stage that fine-tunes it (params
-`hand_vla.dropout`, `pi_uni_probe.dropout`) and with the trainer's optimiser (`pipeline.policies.train`).
+`hand_vla.dropout`, `pi_uni.dropout`) and with the trainer's optimiser (`pipeline.policies.train`).
 `--sft-study STEPS` adds the validation-loss comparison of frozen-vision SFT against full fine-tuning.
 """
 
@@ -55,7 +55,7 @@ POLICIES: dict[str, dict[str, Any]] = {
         arm=True,
         cameras=("scene_left", "scene_right", "wrist"),
         config=dict(cameras=["scene_left", "scene_right", "wrist"], tactile="none", feature_enhancement=True),
-        trained_by="pi_uni_probe",
+        trained_by="pi_uni",
     ),
 }
 

@@ -451,35 +451,101 @@ class HandVLAConfig:
         return name, self.init, self.init == "base" and self.freeze_vision
 
 
-@dataclass(frozen=True)
-class PiUniProbeConfig:
-    """The `pi_uni_probe` stage (issue 11, section 7): can the arm-hand policy learn pick-and-place here at all?
+ARM_ACTION_SPACES = ("joint_abs", "joint_delta", "ee_delta")  # pipeline/control/action_space.py
 
-    DexVLA with the enhancement on and no tactile is fine-tuned from the base on the SFT path on the
-    successful episodes of data/teleop_demo/shared_autonomy, then drives arm and hand in `trials`
-    closed-loop pick-and-place trials on `split` objects with seeds of their own (`max_time_s` each).
-    A measurement, not a target. `dropout` replaces DexVLA's 0.05, as `hand_vla.dropout` does (0: the
-    hand VLA's study found no difference in success or validation loss, docs/dag_budget.md).
+
+@dataclass(frozen=True)
+class PiUniConfig:
+    """pi_uni: the end-to-end arm-hand VLA, one model per `variants` entry (the DVC foreach; the named
+    configs are pipeline/policies/pi_uni.py's VARIANTS), each SFT from models/base_model on the same
+    data (data/pi_uni_data: sa_demos' shared-autonomy sessions, the arm's action in `action_space`), seed,
+    steps and batch. `enhancement_lambda` is lambda in L_main + lambda (L_hand + L_arm) of the enhanced
+    variants (the paper gives none). A checkpoint is chosen by rollouts, not validation loss: every
+    `eval_every` steps from `select_from` on, `select_trials` closed-loop pick-and-place trials on arm_train
+    objects with seeds of their own (disjoint from collection and evaluation) score it, and the best
+    placement count wins (ties: the later step).
     """
 
-    steps: int = 2000
+    variants: tuple[str, ...] = ("uni_origin", "uni_enhance")
+    action_space: Literal["joint_abs", "joint_delta", "ee_delta"] = "ee_delta"
+    enhancement_lambda: float = 0.2
+    steps: int = 3000
     batch_size: int = 32
     lr: float = 3e-4
-    val_episodes: int = 6
-    eval_every: int = 100
-    trials: int = 40
-    split: str = "arm_train"
-    max_time_s: float = 30.0
-    workers: int = 0
     dropout: float = 0.0
+    val_episodes: int = 10  # held out for the curve's validation loss (not the selection rule)
+    eval_every: int = 250
+    select_from: int = 1500  # first step whose checkpoint is checked in closed loop
+    select_trials: int = 20
+    select_max_time_s: float = 30.0
+    freeze_vision: bool = True
+    workers: int = 0  # the closed-loop selection's workers
     torch_threads: int = 2
 
     def __post_init__(self) -> None:
-        _check(self.steps >= 1 and self.batch_size >= 1 and self.eval_every >= 1 and self.trials >= 1,
-               "pi_uni_probe.steps/batch_size/eval_every/trials", "must be >= 1", (self.steps, self.batch_size, self.eval_every, self.trials))  # fmt: skip
-        _check(self.val_episodes >= 1, "pi_uni_probe.val_episodes", "must be >= 1", self.val_episodes)
-        _check(self.max_time_s > 0, "pi_uni_probe.max_time_s", "must be > 0", self.max_time_s)
-        _check(0.0 <= self.dropout < 1.0, "pi_uni_probe.dropout", "must be in [0, 1)", self.dropout)
+        _check(len(self.variants) >= 1 and len(set(self.variants)) == len(self.variants), "pi_uni.variants", "must be distinct names", self.variants)
+        _check(self.steps >= 1 and self.batch_size >= 1 and self.eval_every >= 1, "pi_uni.steps/batch_size/eval_every", "must be >= 1",
+               (self.steps, self.batch_size, self.eval_every))  # fmt: skip
+        _check(0 <= self.select_from <= self.steps, "pi_uni.select_from", f"must be in [0, steps={self.steps}]", self.select_from)
+        _check(self.select_trials >= 1 and self.select_max_time_s > 0, "pi_uni.select_trials", "must be >= 1 (and select_max_time_s > 0)", self.select_trials)
+        _check(self.enhancement_lambda >= 0, "pi_uni.enhancement_lambda", "must be >= 0", self.enhancement_lambda)
+        _check(0.0 <= self.dropout < 1.0, "pi_uni.dropout", "must be in [0, 1)", self.dropout)
+        _check(self.val_episodes >= 1, "pi_uni.val_episodes", "must be >= 1", self.val_episodes)
+
+
+@dataclass(frozen=True)
+class PiUniPrivilegedConfig:
+    """The privileged-state reference of pi_uni (pipeline/policies/state_policy.py): an MLP from relative,
+    current simulator state (the object and the target region from the hand, the object's size, the hand's
+    joints and efforts, the arm's command lead) to chunks of [arm (in each action space) | hand] actions,
+    trained on the same sessions as pi_uni, no camera. It separates learning the task from learning to see
+    it. One model per `action_spaces` entry, each checked on `check_trials` closed-loop trials on arm_train
+    objects with seeds of their own: the report's action-space comparison; `pi_uni.action_space`'s is the
+    reference pi_uni_eval runs.
+    """
+
+    action_spaces: tuple[str, ...] = ARM_ACTION_SPACES
+    hidden: int = 512
+    layers: int = 3
+    chunk: int = 16
+    n_action_steps: int = 8
+    steps: int = 3000
+    batch_size: int = 256
+    lr: float = 1e-3
+    check_trials: int = 40
+    max_time_s: float = 30.0
+    workers: int = 0
+    torch_threads: int = 2
+
+    def __post_init__(self) -> None:
+        _check(set(self.action_spaces) <= set(ARM_ACTION_SPACES) and len(self.action_spaces) >= 1, "pi_uni_privileged.action_spaces",
+               f"must list some of {ARM_ACTION_SPACES}", self.action_spaces)  # fmt: skip
+        _check(1 <= self.n_action_steps <= self.chunk, "pi_uni_privileged.n_action_steps", f"must be in [1, chunk={self.chunk}]", self.n_action_steps)
+        _check(self.steps >= 1 and self.batch_size >= 1 and self.check_trials >= 1, "pi_uni_privileged.steps/batch_size/check_trials",
+               "must be >= 1", (self.steps, self.batch_size, self.check_trials))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class PiUniEvalConfig:
+    """The evaluation plan of pi_uni (docs/pi_uni.md), fixed before any result: pick-and-place trials per
+    (split, count), cycling each split's objects in a seeded order, identical scenes for every policy,
+    seeds of their own. Camera occlusion: `occlusion_cameras` go black from `occlusion_delay_s` after
+    the grasp starts (the first tick the hand's command leaves the open pose) to the end, on
+    `occlusion_trials` further trials per split, for the pi_uni variants.
+    """
+
+    trials: tuple[tuple[str, int], ...] = (("arm_train", 80), ("unseen", 120))
+    occlusion_trials: tuple[tuple[str, int], ...] = (("arm_train", 40), ("unseen", 60))
+    occlusion_cameras: tuple[str, ...] = ("scene_left", "scene_right")
+    occlusion_delay_s: float = 0.0
+    max_time_s: float = 30.0
+    workers: int = 0
+
+    def __post_init__(self) -> None:
+        for key in ("trials", "occlusion_trials"):
+            _check(all(n >= 1 for _, n in getattr(self, key)), f"pi_uni_eval.{key}", "must be [split, count >= 1] pairs", getattr(self, key))
+        _check(self.max_time_s > 0 and self.occlusion_delay_s >= 0, "pi_uni_eval.max_time_s", "must be > 0 (occlusion_delay_s >= 0)",
+               (self.max_time_s, self.occlusion_delay_s))  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -621,6 +687,53 @@ class TeleopDemoConfig:
 
 
 @dataclass(frozen=True)
+class SADemosConfig:
+    """The `sa_demos` collection: the simulated VR operator drives the arm over every object of `split`
+    while DexGrasp-VLA drives the hand (shared autonomy), and the same operator does full teleoperation
+    (its own hand tracking drives the fingers), until each object has `successes_per_object` successful
+    sessions per variant or has used `max_attempts_per_object` (pipeline/rollout/attempts.py).
+
+    copilot: `lerobot` (the hand_vla variant `copilot_variant`, deciding its grasps from the wrist
+    camera and touch) or `force_adaptive` (the controller on the privileged proximity trigger). The
+    operator's ranges and the log epoch are teleop_demo's `operator_*` and `log_epoch`: the same people.
+    noise_*: DART noise (pipeline/teleop/noise.py), per attempt uniform in [low, high] (standard deviation
+    of a smooth offset of the executed arm target; the recorded target is the operator's). Attempts
+    alternate the target region's side per object (balance_sides) and grasp round objects with the
+    fingers along the reach (round_grasp_along_reach: their yaw is invisible). replay_gate: the share of
+    kept shared-autonomy sessions whose recorded actions, replayed open loop, must place the object
+    again (in joint_abs and in `pi_uni.action_space`) for a policy result to be reported from them.
+    """
+
+    split: str = "arm_train"
+    max_objects: int = 0  # 0 = every object of the split
+    successes_per_object: int = 5  # the paper's 100 demonstrations over 20 objects
+    max_attempts_per_object: int = 12
+    variants: tuple[str, ...] = ("shared", "full")
+    copilot: Literal["lerobot", "force_adaptive"] = "lerobot"
+    copilot_variant: str = "force_spatial"  # the DexGrasp-VLA (models/hand_vla/<variant>) the copilot runs
+    max_time_s: float = 30.0
+    noise_position_m: Range = (0.0, 0.01)
+    noise_vertical_m: Range = (0.0, 0.003)
+    noise_yaw_rad: Range = (0.0, 0.02)
+    balance_sides: bool = True
+    round_grasp_along_reach: bool = True
+    replay_gate: float = 0.95
+    workers: int = 0  # 0 = one per core
+    session_hours: float = 1.0  # the modelled collection session (trajectories/hour/person)
+
+    def __post_init__(self) -> None:
+        _check(self.successes_per_object >= 1, "sa_demos.successes_per_object", "must be >= 1", self.successes_per_object)
+        _check(self.max_attempts_per_object >= self.successes_per_object, "sa_demos.max_attempts_per_object",
+               f"must be >= successes_per_object ({self.successes_per_object})", self.max_attempts_per_object)  # fmt: skip
+        _check(set(self.variants) <= {"shared", "full"} and "shared" in self.variants, "sa_demos.variants", "must list shared (and full)", self.variants)
+        _check(0 < self.replay_gate <= 1, "sa_demos.replay_gate", "must be in (0, 1]", self.replay_gate)
+        _check(self.max_time_s > 0 and self.session_hours > 0, "sa_demos.max_time_s", "and session_hours must be > 0", (self.max_time_s, self.session_hours))
+        _check_ranges(self, "sa_demos", "noise")
+        for f in ("noise_position_m", "noise_vertical_m", "noise_yaw_rad"):
+            _check(getattr(self, f)[0] >= 0, f"sa_demos.{f}", "must be >= 0", getattr(self, f))
+
+
+@dataclass(frozen=True)
 class OperatorTimeModel:
     """What the simulation does not measure: resets, re-attempts and fatigue. Assumptions, not calibrated on people;
     the reasons for each default are in docs/operator_model.md."""
@@ -701,9 +814,12 @@ class Params:
     hand_vla: HandVLAConfig = field(default_factory=HandVLAConfig)
     hand_vla_eval: HandVLAEvalConfig = field(default_factory=HandVLAEvalConfig)
     crosssim_eval: CrosssimEvalConfig = field(default_factory=CrosssimEvalConfig)
-    pi_uni_probe: PiUniProbeConfig = field(default_factory=PiUniProbeConfig)
+    pi_uni: PiUniConfig = field(default_factory=PiUniConfig)
+    pi_uni_privileged: PiUniPrivilegedConfig = field(default_factory=PiUniPrivilegedConfig)
+    pi_uni_eval: PiUniEvalConfig = field(default_factory=PiUniEvalConfig)
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     teleop_demo: TeleopDemoConfig = field(default_factory=TeleopDemoConfig)
+    sa_demos: SADemosConfig = field(default_factory=SADemosConfig)
     operator_model: OperatorTimeModel = field(default_factory=OperatorTimeModel)
     parallel: ParallelConfig = field(default_factory=ParallelConfig)
     bench: BenchConfig = field(default_factory=BenchConfig)

@@ -148,19 +148,63 @@ def teleop_demo_dataset(variant: str) -> DatasetPaths:
     return DatasetPaths(f"{TELEOP_DEMO_ROOT}/{name}", f"dexcopilot/teleop_demo_{name}", f"{TELEOP_DEMO_STAGING}/{variant}")
 
 
+# sa_demos: shared autonomy with the DexGrasp-VLA copilot and full teleoperation, the session logs beside them
+SA_DEMOS_ROOT = "data/sa_demos"
+SA_DEMOS_LOGS = "data/sa_demos/logs"
+SA_DEMOS_STAGING = "data/staging/sa_demos"
+SA_DEMOS = stage_reports("sa_demos")
+SA_DEMOS_PLOT = "reports/sa_demos/success.png"
+
+
+def sa_demos_dataset(variant: str) -> DatasetPaths:
+    """The `sa_demos` dataset of one variant (`shared` autonomy or `full` teleoperation)."""
+    name = TELEOP_DEMO_DATASET_NAMES[variant]
+    return DatasetPaths(f"{SA_DEMOS_ROOT}/{name}", f"dexcopilot/sa_demos_{name}", f"{SA_DEMOS_STAGING}/{variant}")
+
+
+# pi_uni_data: sa_demos' shared-autonomy sessions with the arm's action in pi_uni.action_space and the tactile latents
+PI_UNI_DATA = DatasetPaths("data/pi_uni_data", "dexcopilot/pi_uni_data", "data/staging/pi_uni_data")
+PI_UNI_DATA_REPORTS = stage_reports("pi_uni_data")
+
+# pi_uni (one model per variant: a DVC foreach), its privileged-state reference, pi_uni_eval
+PI_UNI_MODELS = "models/pi_uni"
+PI_UNI_PRIVILEGED_MODEL = "models/pi_uni_privileged"
+PI_UNI_PRIVILEGED = stage_reports("pi_uni_privileged")
+PI_UNI_PRIVILEGED_STAGING = "data/staging/pi_uni_privileged"
+PI_UNI_EVAL = stage_reports("pi_uni")
+PI_UNI_EVAL_PLOT = "reports/pi_uni/success.png"
+PI_UNI_EVAL_STAGING = "data/staging/pi_uni_eval"
+
+
+def pi_uni_model(variant: str) -> str:
+    """A pi_uni variant's training folder (checkpoints, curve, the selection); its policy is `pretrained_model/` in it."""
+    return f"{PI_UNI_MODELS}/{variant}"
+
+
+def pi_uni_pretrained(variant: str) -> str:
+    return f"{pi_uni_model(variant)}/pretrained_model"
+
+
+def pi_uni_train_reports(variant: str) -> ReportPaths:
+    return stage_reports(f"pi_uni/train/{variant}")
+
+
+def pi_uni_train_curve(variant: str) -> str:
+    return f"reports/pi_uni/train/{variant}/curve.csv"
+
+
+def pi_uni_privileged_model(space: str) -> str:
+    """The privileged-state reference trained with the arm in action space `space`."""
+    return f"{PI_UNI_PRIVILEGED_MODEL}/{space}"
+
+
 # report: every result beside the paper's
 SUMMARY = ReportPaths("reports/summary.json", "reports/summary.metrics.json")
 SUMMARY_MD = "reports/summary.md"
 SUMMARY_PLOT = "reports/summary.png"
 SUMMARY_ROWS = "reports/summary_rows.csv"  # the measured rows, for `dvc plots diff`
 
-# pi_uni_probe: the early arm-hand check (DexVLA, enhance on, from the base, on teleop_demo's successes)
-PI_UNI_PROBE_MODEL = "models/pi_uni_probe"
-PI_UNI_PROBE = stage_reports("pi_uni_probe")
-PI_UNI_PROBE_CURVE = "reports/pi_uni_probe/curve.csv"
-PI_UNI_PROBE_STAGING = "data/staging/pi_uni_probe"  # finished trials, so an interrupted probe resumes
-
-STAGE_REPORTS = {"hand_vla_eval": HAND_VLA_EVAL}  # stages whose report is not reports/<stage>/
+STAGE_REPORTS = {"hand_vla_eval": HAND_VLA_EVAL, "pi_uni_eval": PI_UNI_EVAL}  # stages whose report is not reports/<stage>/
 
 
 def report_of_stage(stage: str) -> ReportPaths:
@@ -168,8 +212,11 @@ def report_of_stage(stage: str) -> ReportPaths:
     return STAGE_REPORTS.get(stage, stage_reports(stage))
 
 
-FOREACH_OUTPUTS = {"hand_vla": lambda v: (hand_vla_model(v), hand_vla_train_curve(v))}  # a foreach stage's per-item paths
-FOREACH_REPORTS = {"hand_vla": hand_vla_train_reports}  # a foreach stage's per-item report and headline
+FOREACH_OUTPUTS = {  # a foreach stage's per-item paths
+    "hand_vla": lambda v: (hand_vla_model(v), hand_vla_train_curve(v)),
+    "pi_uni": lambda v: (pi_uni_model(v), pi_uni_train_curve(v)),
+}
+FOREACH_REPORTS = {"hand_vla": hand_vla_train_reports, "pi_uni": pi_uni_train_reports}  # a foreach stage's per-item report and headline
 
 
 def all_reports(stage_names: tuple[str, ...] | list[str] = ()) -> list[ReportPaths]:

@@ -41,12 +41,6 @@ crosssim_eval:
   clutter_trials: [[hand_train, 1], [unseen, 1]]
   policies: [force_adaptive, lstm, vla_force_spatial]
   bootstrap: 200
-pi_uni_probe:
-  steps: 4
-  eval_every: 2
-  val_episodes: 1
-  trials: 2
-  max_time_s: 3.0
 teleop_demo:
   repeats: 1
   max_objects: 2
@@ -60,3 +54,23 @@ bench:
   policy_iters: 20
   policy_e2e_steps: 2
   policy_rounds: 1
+sa_demos:
+  copilot: force_adaptive   # the smoke DexGrasp-VLA (4 steps) grasps nothing; tests/rollout/test_sa_demos.py runs the VLA copilot
+  max_objects: 2
+  successes_per_object: 1
+  max_attempts_per_object: 2
+pi_uni:
+  steps: 4
+  eval_every: 2
+  select_from: 2
+  select_trials: 1
+  select_max_time_s: 3.0
+  val_episodes: 1
+pi_uni_privileged:
+  steps: 10
+  check_trials: 1
+  max_time_s: 3.0
+pi_uni_eval:
+  trials: [[arm_train, 1], [unseen, 1]]
+  occlusion_trials: [[arm_train, 1]]
+  max_time_s: 3.0

@@ -28,7 +28,7 @@ def test_each_policy_is_benchmarked_at_the_dropout_its_stage_trains_with():
 
     class Params:
         hand_vla = Stage(0.0)
-        pi_uni_probe = Stage(0.1)
+        pi_uni = Stage(0.1)
 
     got = {name: policy.as_trained(spec, Params())["config"]["dropout"] for name, spec in policy.POLICIES.items()}
     assert got == {"hand_dexgrasp_vla": 0.0, "arm_hand_pi_uni_enhance": 0.1}

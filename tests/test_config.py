@@ -80,15 +80,15 @@ def test_stage_reports_a_bad_params_file_and_writes_nothing(tmp_path):
     assert not any(out.iterdir())
 
 
-def test_pi_uni_probe_dropout_reaches_the_policy_config(tmp_path):
-    from pipeline.eval.pi_uni_probe import policy_config
+def test_pi_uni_dropout_reaches_the_policy_config(tmp_path):
+    from pipeline.policies.pi_uni import policy_config
 
     raw = _defaults()
-    assert raw["pi_uni_probe"]["dropout"] == 0.0  # params.yaml replaces DexVLA's 0.05
-    raw["pi_uni_probe"]["dropout"] = 0.1
-    assert policy_config(load_params(_write(tmp_path, raw)).pi_uni_probe, {}).dropout == 0.1
-    raw["pi_uni_probe"]["dropout"] = -0.1
-    with pytest.raises(ConfigError, match=r"pi_uni_probe.dropout"):
+    assert raw["pi_uni"]["dropout"] == 0.0  # params.yaml replaces DexVLA's 0.05
+    raw["pi_uni"]["dropout"] = 0.1
+    assert policy_config(load_params(_write(tmp_path, raw)).pi_uni, "uni_enhance", {}).dropout == 0.1
+    raw["pi_uni"]["dropout"] = -0.1
+    with pytest.raises(ConfigError, match=r"pi_uni.dropout"):
         load_params(_write(tmp_path, raw))
 
 

@@ -74,8 +74,16 @@ def test_dvc_repro_smoke_profile(tmp_path):
     base = read("reports/base_data/report.json")
     assert set(base["embodiments"]) == {"handheld_xhand", "arm_xhand", "handheld_coupled6"} and base["attempts"] == 4
     assert read("reports/base_model/report.json")["layout_width"] == 18
-    probe = read("reports/pi_uni_probe/report.json")
-    assert probe["success"]["trials"] == 2 and sum(probe["failure_modes"].values()) == 2
+    sa = read("reports/sa_demos/report.json")
+    assert sa["attempts"]["shared"]["kept"] >= 1 and set(sa["replay_gate"]) >= {"joint_abs", "ee_delta", "gate"}
+    assert read("reports/pi_uni_data/report.json")["action_space"] == "ee_delta"
+    assert set(read("reports/pi_uni_privileged/report.json")["by_action_space"]["policies"]) == {"joint_abs", "joint_delta", "ee_delta"}
+    for variant in ("uni_origin", "uni_enhance"):
+        assert read(f"reports/pi_uni/train/{variant}/report.json")["selection"]["kept_step"] in (2, 4)
+    uni = read("reports/pi_uni/report.json")
+    assert set(uni["main"]["policies"]) == {"uni_origin", "uni_enhance", "privileged_state", "scripted_expert"}
+    assert uni["main"]["policies"]["uni_enhance"]["success"]["trials"] == 2 and uni["occlusion"]["policies"]["uni_origin"]["success"]["trials"] == 1
+    assert (tmp_path / "reports/pi_uni/success.png").stat().st_size > 1000
     assert read("reports/hand_vla_features/report.json")["frames"] == read("reports/hand_vla_demos/report.json")["frames"]
     assert read("reports/bench/teleop.json")["ik_solve"]["n"] > 0
     assert read("reports/bench/sim.json")["results"]["handheld_holding"]["ticks_per_s_tactile_on"] > 0
@@ -86,7 +94,7 @@ def test_dvc_repro_smoke_profile(tmp_path):
     summary = read("reports/summary.json")
     rows = {r["key"]: r for t in summary["tables"] for r in t["rows"]}
     assert rows["collection_rate.main_shared"]["ours"]["n"] == 2 and rows["dexgrasp_vla.clutter"]["ours"]["n"] == 3
-    assert rows["pi_uni.overall"]["status"] == "missing"
+    assert rows["pi_uni.overall"]["ours"]["n"] == 2 and rows["enhancement.occluded_enhance"]["ours"]["n"] == 1
     assert "| missing |" in (tmp_path / "reports/summary.md").read_text() and (tmp_path / "reports/summary.png").stat().st_size > 10_000
     second = run(dvc, "repro")
     assert "Running stage" not in second.stdout  # nothing changed: nothing runs

@@ -12,6 +12,8 @@ PALM_GAP_M = 0.005  # palm surface above the object's top
 THUMB_CLEARANCE_M = 0.05  # lowest palm height that keeps the open thumb off the table
 THUMB_LAG = 0.3  # the thumb closes this fraction of the synergy behind the fingers
 FINGER_CLEARANCE_M = -0.004  # far face of the object vs the finger roots (< 0: slightly under them)
+ROUND_TOLERANCE_M = 0.003  # footprint extents this close: the object looks the same at every yaw
+UPRIGHT_COS = 0.95  # its body z this close to the world vertical
 
 
 def palm_down_rotation(finger_dir: np.ndarray) -> np.ndarray:
@@ -30,21 +32,33 @@ def finger_roots_z(hand: HandSpec) -> float:
     return root_z - max(f.segments[0].radius for f in hand.fingers)
 
 
+def round_footprint(object_pose: np.ndarray, size_xyz: tuple[float, float, float]) -> bool:
+    """Whether the object's outline seen from above is the same at every yaw (an upright can, bottle or
+    cup, a ball): then its yaw is invisible, and so must be the grasp's."""
+    sx, sy, _ = size_xyz
+    return abs(sx - sy) <= ROUND_TOLERANCE_M and float(matrix_from_quat(object_pose[3:])[2, 2]) >= UPRIGHT_COS
+
+
 def top_down_pregrasp(
-    hand: HandSpec, object_pose: np.ndarray, size_xyz: tuple[float, float, float], finger_hint: np.ndarray | None = None
-) -> np.ndarray:
+    hand: HandSpec, object_pose: np.ndarray, size_xyz: tuple[float, float, float], finger_hint: np.ndarray | None = None,
+    round_along_hint: bool = False,
+) -> np.ndarray:  # fmt: skip
     """(7,) hand base pose [pos, quat] over an object at `object_pose` (bounding-box centre, quat).
 
     The fingers point along the object's narrower horizontal axis so the thumb and fingers oppose
     across its grasp width; the object sits under the palm just inside the finger roots. With
     `finger_hint` (a world direction) the fingers point the way of the hint along that axis (an arm
-    reaches with its fingers pointing away from its base).
+    reaches with its fingers pointing away from its base). `round_along_hint`: for an object with a
+    round footprint (`round_footprint`) the fingers point along the hint itself, not along a body axis
+    of the object that no camera can see.
     """
     R_obj = matrix_from_quat(object_pose[3:])
     sx, sy, sz = size_xyz
     axis = R_obj[:, 0] if sx <= sy else R_obj[:, 1]
     if abs(axis[2]) > 0.9:  # tipped over: use whichever body axis is most horizontal
         axis = min((R_obj[:, i] for i in range(3)), key=lambda a: abs(a[2]))
+    if round_along_hint and finger_hint is not None and round_footprint(object_pose, size_xyz):
+        axis = np.asarray(finger_hint, dtype=float)
     axis = np.array([axis[0], axis[1], 0.0]) / np.linalg.norm(axis[:2])
     if finger_hint is not None and float(axis[:2] @ np.asarray(finger_hint)[:2]) < 0:
         axis = -axis

@@ -41,6 +41,7 @@ class ArmIK:
             mink.VelocityLimit(self.model, dict(zip(UR.JOINT_NAMES, UR.JOINT_SPEED_LIMIT))),
         ]
         self._q = q0
+        self.failures = 0  # solves the QP found infeasible (the arm held)
 
     def solve(self, q_arm: Sequence[float], target: np.ndarray, iterations: int = 1) -> np.ndarray:
         """(6,) joint targets one control period (or `iterations` periods) toward `target`.
@@ -53,7 +54,11 @@ class ArmIK:
         self.frame_task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3(np.asarray(target[3:], dtype=float)), np.asarray(target[:3], dtype=float)))
         tasks = [self.frame_task, self.posture_task]
         for _ in range(iterations):
-            v = mink.solve_ik(self.configuration, tasks, self.dt, SOLVER, damping=1e-6, limits=self.limits)
+            try:
+                v = mink.solve_ik(self.configuration, tasks, self.dt, SOLVER, damping=1e-6, limits=self.limits)
+            except mink.exceptions.NoSolutionFound:  # no velocity satisfies the limits (a target far outside reach): hold
+                self.failures += 1
+                break
             self.configuration.integrate_inplace(v, self.dt)
         return self.configuration.q[self._arm_qadr].copy()
 

@@ -1,10 +1,12 @@
-"""Trajectory helpers: minimum-jerk timing, quaternion slerp and (7,) pose <-> 4x4 transform algebra.
+"""Trajectory helpers: minimum-jerk timing, quaternion slerp, (7,) pose <-> 4x4 transform algebra, and
+pose differences as [position, rotation vector] (world frame).
 
 Poses are (7,) [x, y, z, qw, qx, qy, qz] (MuJoCo's quaternion order); transforms are 4x4 homogeneous.
 """
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from pipeline.sim.physics import matrix_from_quat, quat_from_matrix
@@ -50,3 +52,43 @@ def inverse(T: np.ndarray) -> np.ndarray:
     out[:3, :3] = T[:3, :3].T
     out[:3, 3] = -T[:3, :3].T @ T[:3, 3]
     return out
+
+
+def rotvec_from_quat(q: np.ndarray) -> np.ndarray:
+    """(3,) rotation vector (axis * angle, angle in [0, pi]) of unit quaternion (4,) [w, x, y, z]."""
+    q = np.asarray(q, dtype=float)
+    q = q if q[0] >= 0 else -q
+    out = np.zeros(3)
+    mujoco.mju_quat2Vel(out, q, 1.0)
+    return out
+
+
+def quat_from_rotvec(v: np.ndarray) -> np.ndarray:
+    """(4,) unit quaternion of rotation vector (3,)."""
+    v = np.asarray(v, dtype=float)
+    angle = float(np.linalg.norm(v))
+    q = np.zeros(4)
+    if angle < 1e-12:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    mujoco.mju_axisAngle2Quat(q, v / angle, angle)
+    return q
+
+
+def _conj(q: np.ndarray) -> np.ndarray:
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def pose_delta(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """(6,) `target` relative to `pose`, world frame: [p_target - p, rotvec(q_target q^-1)]."""
+    pose, target = np.asarray(pose, dtype=float), np.asarray(target, dtype=float)
+    dq = np.zeros(4)
+    mujoco.mju_mulQuat(dq, target[3:] / np.linalg.norm(target[3:]), _conj(pose[3:] / np.linalg.norm(pose[3:])))
+    return np.concatenate([target[:3] - pose[:3], rotvec_from_quat(dq)])
+
+
+def apply_delta(pose: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """(7,) the pose `delta` (6,) moves `pose` to: the inverse of `pose_delta`."""
+    pose, delta = np.asarray(pose, dtype=float), np.asarray(delta, dtype=float)
+    q = np.zeros(4)
+    mujoco.mju_mulQuat(q, quat_from_rotvec(delta[3:]), pose[3:] / np.linalg.norm(pose[3:]))
+    return np.concatenate([pose[:3] + delta[:3], q / np.linalg.norm(q)])

@@ -24,6 +24,7 @@ from pipeline.guard import CommandGuard
 from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.env import SETTLE_S, DexEnv, EnvOptions
 from pipeline.sim.hand import BASE_BODY, PREFIX
+from pipeline.sim.kinematics import ArmKinematics
 from pipeline.sim.objects import Catalog
 from pipeline.sim.world import WorldLayout
 
@@ -97,6 +98,7 @@ class BulletDexEnv(DexEnv):
             self._arm_joints = [w.joints[j] for j in UR.JOINT_NAMES]
             self._arm_rate = np.array(UR.JOINT_SPEED_LIMIT) * self.dt
             self._arm_target = np.array(layout.arm_q, dtype=float)
+            self._kinematics = ArmKinematics(self.sim.hand)
         self._tactile = BulletTactileSensor(w, self.hand) if self.sim.tactile else None
         self.guard, self.health = CommandGuard(), BulletHealth()
         for _ in range(int(round(SETTLE_S * self.PHYSICS_REFINEMENT / self.sim.timestep))):
@@ -151,6 +153,7 @@ class BulletDexEnv(DexEnv):
         if self.options.mode == "arm":
             obs["arm_qpos"] = self._joint_positions(self._arm_joints).astype(np.float32)
             obs["arm_target"] = self._arm_target.astype(np.float32)
+            obs["ee_command"] = self._kinematics.pose(self._arm_target)
         self._put_tactile(obs)
         if self._cameras is not None:
             occ = self.options.occlusion

@@ -1,7 +1,8 @@
 """Derived datasets: a project LeRobot dataset plus features computed from its own columns, videos reused.
 
 `derive_dataset` reads every frame of a source dataset, calls `compute` on the input columns it names
-and writes a new LeRobot v3 dataset: the source's columns unchanged, the new features beside them (in
+and writes a new LeRobot v3 dataset: the source's columns unchanged (or, for the features it
+`replaces`, recomputed: e.g. `action` in another action space), the new features beside them (in
 `meta/info.json`, `meta/stats.json` and the per-episode stats of `meta/episodes/`), the source's videos
 hard-linked (copied where the filesystem cannot link), its tasks and per-episode rows copied, and a card
 that records where it came from. It is built in a sibling `.<name>.partial` folder, validated there,
@@ -33,6 +34,7 @@ import numpy as np
 from pipeline.artifacts import json_default
 from pipeline.data.lerobot_writer import CARD, DATASET_META, EPISODES_META, _schema_json, _sort_stats, _write_card, code_version, episode_summary
 from pipeline.data.schema import DatasetSchema, FeatureSpec
+from pipeline.data.read import INDEX_COLUMNS, column_numpy, read_schema
 from pipeline.data.validate import validate_dataset
 from pipeline.errors import DatasetError
 from pipeline.paths import DatasetPaths
@@ -43,26 +45,11 @@ BATCH_FRAMES = 4096  # frames per `compute` call: bounds memory, sets the progre
 _REWRITTEN = {"meta/info.json", "meta/stats.json", DATASET_META, CARD}  # written fresh; data/ and meta/episodes/ too
 
 
-def read_schema(root: str | Path) -> DatasetSchema:
-    """The schema a project dataset was written with (`meta/dexcopilot.json`), units and descriptions included."""
-    path = Path(root) / DATASET_META
-    if not (Path(root) / "meta" / "info.json").is_file():
-        raise DatasetError(f"{root}: no dataset here (no meta/info.json); run the stage that writes it (dvc repro)")
-    try:
-        written = json.loads(path.read_text())["schema"]
-        order = list(json.loads((Path(root) / "meta" / "info.json").read_text())["features"])  # column order (metadata keys are sorted)
-        features = tuple(
-            FeatureSpec(key, f["dtype"], tuple(f["shape"]), None if f["names"] is None else tuple(f["names"]), f["unit"], f["description"])
-            for key, f in sorted(written["features"].items(), key=lambda kv: order.index(kv[0]) if kv[0] in order else len(order))
-        )
-        return DatasetSchema(written["name"], int(written["version"]), features)
-    except (FileNotFoundError, KeyError, TypeError, json.JSONDecodeError) as e:
-        raise DatasetError(f"{path}: not a dexcopilot dataset's metadata ({type(e).__name__}: {e}); run the stage that writes it") from None
-
-
-def derived_schema(source: DatasetSchema, name: str, added: Sequence[FeatureSpec]) -> DatasetSchema:
-    """`source`'s features with `added` after its last `observation.*` feature, under a new name."""
-    feats = list(source.features)
+def derived_schema(source: DatasetSchema, name: str, added: Sequence[FeatureSpec], replaced: Sequence[FeatureSpec] = ()) -> DatasetSchema:
+    """`source`'s features with `added` after its last `observation.*` feature and `replaced` in place of
+    the source's features of the same keys, under a new name."""
+    swap = {f.key: f for f in replaced}
+    feats = [swap.get(f.key, f) for f in source.features]
     at = max((i + 1 for i, f in enumerate(feats) if f.key.startswith("observation.")), default=len(feats))
     return DatasetSchema(name, source.version, (*feats[:at], *added, *feats[at:]))
 
@@ -81,14 +68,17 @@ def tree_digest(root: str | Path) -> str:
 
 def derive_dataset(
     source: DatasetPaths, out: DatasetPaths, name: str, added: Sequence[FeatureSpec], inputs: Sequence[str], compute: Compute,
-    card_info: Mapping[str, Any], *, progress: bool = True, batch_frames: int = BATCH_FRAMES,
+    card_info: Mapping[str, Any], *, progress: bool = True, batch_frames: int = BATCH_FRAMES, replaced: Sequence[FeatureSpec] = (),
 ) -> dict[str, Any]:  # fmt: skip
-    """Write `source` plus the features `added` (computed by `compute` from the columns `inputs`) as `out`.
+    """Write `source` plus the features `added`, and with the features `replaced` recomputed (both by
+    `compute` from the columns `inputs`), as `out`.
 
-    compute: {input key: (n, *shape)} -> {added key: (n, *shape)} of the added features' dtype, for any
-    n frames (it must not depend on how frames are batched). card_info as for `write_lerobot_dataset`;
-    the card also records the source (path, repo id, code version, sha256 of its files). Returns the
-    validation summary plus `derived_from`, `compute_s` (seconds inside `compute`) and `frames_per_s`.
+    compute: {input key: (n, *shape)} -> {added or replaced key: (n, *shape)} of those features' dtype,
+    for n frames of whole episodes in order (batches end at episode boundaries; it must not depend on
+    how episodes are batched). `inputs` may name LeRobot's `episode_index` and `frame_index` too.
+    card_info as for `write_lerobot_dataset`; the card also records the source (path, repo id, code
+    version, sha256 of its files). Returns the validation summary plus `derived_from`, `compute_s`
+    (seconds inside `compute`) and `frames_per_s`.
     """
     import pyarrow.parquet as pq
     from lerobot.datasets.feature_utils import get_hf_features_from_features  # ~4 s; imports `datasets` and its arrow types
@@ -96,14 +86,17 @@ def derive_dataset(
 
     src = Path(source.root)
     src_schema = read_schema(src)
-    missing = [k for k in inputs if k not in src_schema.keys]
+    missing = [k for k in inputs if k not in src_schema.keys and k not in INDEX_COLUMNS]
     if missing:
         raise DatasetError(f"{src}: features {missing} are not in its schema {src_schema.id}; it has {list(src_schema.keys)}")
     clash = [f.key for f in added if f.key in src_schema.keys]
     if clash:
         raise DatasetError(f"{src}: already has features {clash}; derive from the dataset without them")
-    schema = derived_schema(src_schema, name, added)
-    added_schema = DatasetSchema(name, schema.version, tuple(added))
+    absent = [f.key for f in replaced if f.key not in src_schema.keys]
+    if absent:
+        raise DatasetError(f"{src}: has no features {absent} to replace; it has {list(src_schema.keys)}")
+    schema = derived_schema(src_schema, name, added, replaced)
+    added_schema = DatasetSchema(name, schema.version, (*added, *replaced))
     root = Path(out.root)
     staging = root.with_name(f".{root.name}.partial")
     if staging.exists():
@@ -124,11 +117,11 @@ def derive_dataset(
             dst = staging / path.relative_to(src)
             compute_s += _derive_file(path, dst, schema, added_schema, inputs, compute, batch_frames, hf_metadata, ep_stats, bar)
         bar.close()
-        _write_episode_stats(src, staging, added, ep_stats)
-        _write_stats(src, staging, added, ep_stats)
+        _write_episode_stats(src, staging, (*added, *replaced), ep_stats)
+        _write_stats(src, staging, (*added, *replaced), ep_stats)
         rows = [json.loads(line) for line in (src / EPISODES_META).read_text().splitlines() if line.strip()]
         summary, version = episode_summary(rows), code_version()
-        card = {**card_info, "derived_from": derived_from, "added_features": [f.key for f in added]}
+        card = {**card_info, "derived_from": derived_from, "added_features": [f.key for f in added], "replaced_features": [f.key for f in replaced]}
         meta = {"schema": _schema_json(schema), "code_version": version, "fps": info.fps, "repo_id": out.repo_id, **summary, "card_info": card}
         (staging / DATASET_META).write_text(json.dumps(meta, indent=2, sort_keys=True, default=json_default) + "\n")
         _write_card(staging, info, schema, summary, card, version, out.repo_id)
@@ -142,6 +135,19 @@ def derive_dataset(
     os.replace(staging, root)
     report["dataset"] = str(out.root)
     return {**report, "derived_from": derived_from, "compute_s": round(compute_s, 3), "frames_per_s": round(total / max(compute_s, 1e-9), 1)}
+
+
+def _episode_batches(episodes: np.ndarray, batch_frames: int) -> list[tuple[int, int]]:
+    """[start, stop) row ranges of whole episodes (rows of an episode are contiguous), about `batch_frames` each."""
+    if not len(episodes):
+        return []
+    ends = [*(np.flatnonzero(np.diff(episodes)) + 1).tolist(), len(episodes)]
+    out, start = [], 0
+    for end in ends:
+        if end - start >= batch_frames or end == len(episodes):
+            out.append((start, end))
+            start = end
+    return out
 
 
 # ---------------------------------------------------------------- steps
@@ -170,7 +176,9 @@ def _write_info(src: Path, dst: Path, schema: DatasetSchema) -> Any:
 
     info = load_info(src)
     own = {k: v for k, v in info.features.items() if k not in schema.keys}
-    info.features = {**{k: info.features.get(k) or schema[k].lerobot() for k in schema.keys}, **own}
+    source = read_schema(src)
+    info.features = {**{k: (info.features.get(k) if k in source.keys and source[k] == schema[k] else None) or schema[k].lerobot()
+                        for k in schema.keys}, **own}  # fmt: skip
     write_info(info, dst)
     return info
 
@@ -188,11 +196,10 @@ def _derive_file(
 
     table = pq.read_table(src)
     n = table.num_rows
-    columns = {k: _column_numpy(table.column(k), schema[k], src) for k in inputs}
+    columns = {k: table.column(k).to_numpy() if k in INDEX_COLUMNS else column_numpy(table.column(k), schema[k], src) for k in inputs}
     out: dict[str, list[np.ndarray]] = {f.key: [] for f in added.features}
     spent = 0.0
-    for start in range(0, n, batch_frames):
-        stop = min(n, start + batch_frames)
+    for start, stop in _episode_batches(table.column("episode_index").to_numpy(), batch_frames):
         t0 = time.perf_counter()
         got = dict(compute({k: v[start:stop] for k, v in columns.items()}))
         spent += time.perf_counter() - t0
@@ -206,11 +213,13 @@ def _derive_file(
     episodes = table.column("episode_index").to_numpy()
     in_table = [f.key for f in schema.features if f.dtype != "video"]  # videos live in their own files, not in data/
     for f in added.features:
-        at = in_table.index(f.key)
         field = hf.arrow_schema.field(f.key)
         storage = _nested_list(values[f.key], field.type.storage_type if isinstance(field.type, pa.ExtensionType) else field.type)
         array = pa.ExtensionArray.from_storage(field.type, storage) if isinstance(field.type, pa.ExtensionType) else storage
-        table = table.add_column(at, field, array)
+        if f.key in table.column_names:  # a replaced feature keeps its place
+            table = table.set_column(table.column_names.index(f.key), field, array)
+        else:
+            table = table.add_column(in_table.index(f.key), field, array)
     lerobot = {f.key: f.lerobot() for f in added.features}
     log.info("%s: per-episode stats of %s (LeRobot's, quantiles included)", src, list(lerobot))
     for ep in np.unique(episodes):
@@ -239,7 +248,11 @@ def _write_episode_stats(src: Path, dst: Path, added: Sequence[FeatureSpec], ep_
         for f in added:
             for stat in ep_stats[index[0]][f.key]:
                 values = [np.asarray(ep_stats[e][f.key][stat]).tolist() for e in index]
-                table = table.add_column(at, f"stats/{f.key}/{stat}", pa.array(values))
+                column = f"stats/{f.key}/{stat}"
+                if column in table.column_names:  # a replaced feature's stats, in their place
+                    table = table.set_column(table.column_names.index(column), column, pa.array(values))
+                    continue
+                table = table.add_column(at, column, pa.array(values))
                 at += 1
         target = dst / path.relative_to(src)
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -266,23 +279,6 @@ def _row_group_size(path: Path) -> int:
 
     md = pq.ParquetFile(path).metadata
     return max(md.row_group(i).num_rows for i in range(md.num_row_groups)) if md.num_row_groups else 1
-
-
-def _column_numpy(column: Any, f: FeatureSpec, where: Path) -> np.ndarray:
-    """A (possibly nested-list) arrow column of fixed-shape values -> (n, *shape) numpy of the feature's dtype."""
-    import pyarrow as pa
-
-    array = column.combine_chunks()
-    if isinstance(array, pa.ExtensionArray):
-        array = array.storage
-    n = len(array)
-    while pa.types.is_list(array.type) or pa.types.is_fixed_size_list(array.type) or pa.types.is_large_list(array.type):
-        array = array.flatten()
-    values = array.to_numpy(zero_copy_only=False)
-    if values.size != n * int(np.prod(f.shape)):
-        raise DatasetError(f"{where}: column '{f.key}' holds {values.size} values for {n} frames of shape {f.shape}")
-    shape = f.shape if f.shape != (1,) else ()
-    return values.astype(np.dtype(f.dtype), copy=False).reshape(n, *shape)
 
 
 def _nested_list(values: np.ndarray, storage_type: Any) -> Any:

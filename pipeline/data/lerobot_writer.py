@@ -32,6 +32,11 @@ EPISODES_META = "meta/dexcopilot_episodes.jsonl"
 DATASET_META = "meta/dexcopilot.json"
 CARD = "README.md"
 REPO_ROOT = Path(__file__).resolve().parents[2]
+# LeRobot appends each episode's video to its camera's current file by re-muxing the whole file, so a
+# file that grows to LeRobot's default 200 MB makes writing quadratic in episodes (two thirds of a
+# 100-session arm-hand dataset's write time). At 96 x 128 an episode is ~0.2 MB a camera: files of
+# 2 MB hold ~10 episodes each, and the decoded frames are the same.
+VIDEO_FILE_MB = 2
 
 
 @linear_features()  # LeRobot's dataset opens and copies of Features: same objects, linear time
@@ -76,6 +81,7 @@ def write_lerobot_dataset(
             repo_id, fps=fps, features=schema.lerobot_features(), root=staging,
             use_videos=schema.has_videos, video_backend="pyav", streaming_encoding=schema.has_videos,
             encoder_queue_maxsize=0,  # unbounded: a full queue makes LeRobot drop frames (silently shifting every later frame)
+            video_files_size_in_mb=VIDEO_FILE_MB,
         )  # fmt: skip
         with _quiet_datasets(), _skip_image_embedding(schema), fast_stats():  # LeRobot's statistics, same numbers
             bar = tqdm(indices, desc=f"writing {repo_id}", unit="episode", disable=not progress)

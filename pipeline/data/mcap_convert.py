@@ -15,17 +15,24 @@ from typing import Any
 import numpy as np
 
 from pipeline.data.episodes import EpisodeStore
+from pipeline.data.recording import command_offset
 from pipeline.data.schema import (
     ACTION,
     ARM_SOURCE,
+    EE_PERTURBATION,
+    EE_TARGET,
     HAND_SOURCE,
     INTERVENTION,
+    OBS_EE_COMMAND_OFFSET,
+    OBS_EE_POSE,
     OBS_EFFORT,
     OBS_IMAGES_PREFIX,
     OBS_STATE,
     OBS_TACTILE_FORCE,
     OBS_TACTILE_RAW,
     OBS_TACTILE_SLIP,
+    PRIV_OBJECT_POSE,
+    PRIV_TARGET_REGION,
     DatasetSchema,
 )
 from pipeline.errors import DatasetError
@@ -33,13 +40,19 @@ from pipeline.sessionlog.format import (
     ARM_ACTION,
     ARM_STATE,
     CAMERA_PREFIX,
+    EE_COMMAND,
+    EE_POSE,
+    EE_PERTURBATION as EE_PERTURBATION_TOPIC,
+    EE_TARGET as EE_TARGET_TOPIC,
     HAND_COMMAND,
     HAND_STATE,
     IMAGE_PSNR_BOUND_DB,
     LABELS,
+    OBJECT_POSE,
     TACTILE_FORCE,
     TACTILE_RAW,
     TACTILE_SLIP,
+    pose_from_message,
     tensor_from_message,
 )
 from pipeline.sessionlog.reader import SessionLog, Stream, load_log, log_metadata
@@ -155,6 +168,9 @@ class _Converter:
 
         return self.numeric(topic, values, key)
 
+    def pose(self, topic: str, key: str) -> np.ndarray:
+        return self.numeric(topic, lambda s: np.stack([pose_from_message(m) for m in s.messages()]), key)
+
     def labels(self, name: str, key: str) -> np.ndarray:
         s = self.log.stream(LABELS, key)
         idx = _previous(s, self.frame_ns, self.log.path)  # ints are never interpolated
@@ -192,7 +208,10 @@ def session_frames(
     else that nominal time; its time is in "frame_times_s").
     observation.state = [/arm/joint_states | /hand/joint_states] positions, observation.effort = hand
     efforts, tactile from the /tactile tensors, images from /camera/<name> (H.264, JPEG or PNG), action =
-    [/arm/action | /hand/command], provenance.* from /labels (int64).
+    [/arm/action | /hand/command], observation.ee_pose from /ee/pose, observation.ee_command_offset
+    from /ee/command and /ee/pose, command.ee_target from /arm/ee_target, command.ee_perturbation from /arm/ee_perturbation, privileged.object_pose from
+    /object/pose, privileged.target_region from the session metadata's `target_region` (zeros for a
+    session without one), provenance.* from /labels (int64).
 
     Time synchronisation never uses data stamped after the frame time:
     - "previous": per stream, the latest message with log_time <= the frame time (integer ns); a stream
@@ -209,7 +228,7 @@ def session_frames(
     if sync not in SYNC_MODES:
         raise DatasetError(f"unknown sync mode {sync!r}; known: {', '.join(SYNC_MODES)}")
     cams = [k.removeprefix(OBS_IMAGES_PREFIX) for k in schema.keys if k.startswith(OBS_IMAGES_PREFIX)]
-    wanted = {ARM_STATE, HAND_STATE, ARM_ACTION, HAND_COMMAND, TACTILE_RAW, TACTILE_FORCE, TACTILE_SLIP, LABELS}
+    wanted = {ARM_STATE, HAND_STATE, ARM_ACTION, HAND_COMMAND, TACTILE_RAW, TACTILE_FORCE, TACTILE_SLIP, LABELS, EE_POSE, EE_COMMAND, EE_TARGET_TOPIC, EE_PERTURBATION_TOPIC, OBJECT_POSE}
     wanted |= {CAMERA_PREFIX + c for c in cams}
     log = load_log(path, keep=wanted.__contains__)
     meta = log_metadata(log)
@@ -226,6 +245,13 @@ def session_frames(
         ACTION: lambda: np.concatenate(
             [c.joints(ARM_ACTION, "position", ACTION), c.joints(HAND_COMMAND, "position", ACTION)], axis=1
         ),
+        OBS_EE_POSE: lambda: c.pose(EE_POSE, OBS_EE_POSE),
+        OBS_EE_COMMAND_OFFSET: lambda: np.stack([command_offset(p, q) for p, q in zip(
+            c.pose(EE_POSE, OBS_EE_COMMAND_OFFSET), c.pose(EE_COMMAND, OBS_EE_COMMAND_OFFSET), strict=True)]),
+        EE_TARGET: lambda: c.pose(EE_TARGET_TOPIC, EE_TARGET),
+        EE_PERTURBATION: lambda: c.tensor(EE_PERTURBATION_TOPIC, EE_PERTURBATION),
+        PRIV_OBJECT_POSE: lambda: c.pose(OBJECT_POSE, PRIV_OBJECT_POSE),
+        PRIV_TARGET_REGION: lambda: np.tile(np.asarray(meta["session"].get("target_region") or np.zeros(3), dtype=np.float64), (frame_ns.size, 1)),
         ARM_SOURCE: lambda: c.labels("arm_source", ARM_SOURCE),
         HAND_SOURCE: lambda: c.labels("hand_source", HAND_SOURCE),
         INTERVENTION: lambda: c.labels("intervention", INTERVENTION),

@@ -24,7 +24,9 @@ import numpy as np
 from pipeline.errors import DatasetError
 
 # Bump when a feature of any schema below changes (key, dtype, shape, names, unit or meaning).
-SCHEMA_VERSION = 1
+# 2: arm_hand gained observation.ee_pose, observation.ee_command_offset, command.ee_target,
+#    command.ee_perturbation and privileged.{object_pose,target_region}.
+SCHEMA_VERSION = 2
 HAND_DEMOS = "hand_demos"
 HAND_VLA_DEMOS = "hand_vla_demos"
 ARM_HAND = "arm_hand"
@@ -38,7 +40,15 @@ OBS_TACTILE_FORCE = "observation.tactile.force"
 OBS_TACTILE_SLIP = "observation.tactile.slip"
 OBS_TACTILE_LATENT = "observation.tactile.latent"  # (tips, 128) autoencoder latents f^{tac-s} (models/tactile_ae)
 OBS_IMAGES_PREFIX = "observation.images."
+OBS_EE_POSE = "observation.ee_pose"  # (7,) measured hand base pose in the world [x, y, z, qw, qx, qy, qz]
+OBS_EE_COMMAND_OFFSET = "observation.ee_command_offset"  # (6,) the pose the arm's joint targets give, from the measured one
 ACTION = "action"
+EE_TARGET = "command.ee_target"  # (7,) the hand pose the arm was commanded toward at this frame (the IK's target)
+EE_PERTURBATION = "command.ee_perturbation"  # (6,) the DART offset the executed target had on top of it (zeros: none)
+PRIVILEGED_PREFIX = "privileged."  # simulator state no real robot records: references and analysis only, never a policy input
+PRIV_OBJECT_POSE = PRIVILEGED_PREFIX + "object_pose"
+PRIV_TARGET_REGION = PRIVILEGED_PREFIX + "target_region"
+POSE_NAMES = ("x", "y", "z", "qw", "qx", "qy", "qz")
 PROVENANCE_PREFIX = "provenance."
 HAND_SOURCE = PROVENANCE_PREFIX + "hand_source"
 ARM_SOURCE = PROVENANCE_PREFIX + "arm_source"
@@ -254,6 +264,11 @@ def camera_feature(camera: str, height: int, width: int, video: bool = True) -> 
     )  # fmt: skip
 
 
+def pose_feature(key: str, description: str) -> FeatureSpec:
+    """A (7,) float32 pose [x, y, z, qw, qx, qy, qz] in the world frame (m, unit quaternion)."""
+    return FeatureSpec(key, "float32", (7,), POSE_NAMES, "m, quaternion", f"{description} [{', '.join(POSE_NAMES)}]")
+
+
 def source_feature(part: str) -> FeatureSpec:
     """`provenance.<part>_source`: (1,) int64 `Source` code of who produced this frame's `part` action."""
     codes = ", ".join(f"{s.value}={s.label}" for s in Source)
@@ -315,7 +330,10 @@ def arm_hand_schema(
     observation.state and action are [arm (6) | hand (n)] joint positions / targets with names
     `arm.<joint>` and `hand.<joint>` (the VLA's Arm-Hand Feature Enhancement splits on them); images
     come from every camera; provenance says who commanded the arm and the hand at each frame.
-    The action of frame t is the command issued at t (never a later one).
+    The action of frame t is the command issued at t (never a later one); `command.ee_target` is the
+    hand pose the arm was driven toward then, so the arm's action in another space
+    (pipeline/control/action_space.py: ee_delta) is computed from the frame itself. `privileged.*` is
+    the simulator's object pose and target region: for privileged-state references and analysis.
     """
     for j in (*arm_joints, *hand_joints):
         if "." in j or "/" in j:
@@ -327,10 +345,20 @@ def arm_hand_schema(
         version=SCHEMA_VERSION,
         features=(
             FeatureSpec(OBS_STATE, "float32", (len(names),), names, "rad", f"arm and hand joint positions [{listed}]"),
+            pose_feature(OBS_EE_POSE, "measured hand base (wrist) pose in the world"),
+            FeatureSpec(OBS_EE_COMMAND_OFFSET, "float32", (6,), ("dx", "dy", "dz", "rx", "ry", "rz"), "m, rad",
+                        "where the arm's joint targets put the hand base, from its measured pose (world frame, rotation "
+                        "vector): the servo lag of a moving arm"),  # fmt: skip
             joint_vector(OBS_EFFORT, hand_joints, HAND_PREFIX, "N m", "hand actuator efforts"),
             *tactile_features(fingers, *taxel_grid),
             *(camera_feature(c, *image_hw, video=video) for c in cameras),
             FeatureSpec(ACTION, "float32", (len(names),), names, "rad", f"arm and hand joint position targets [{listed}]"),
+            pose_feature(EE_TARGET, "the hand base pose the arm was driven toward at this frame (the operator's or policy's target; the measured pose when none)"),
+            FeatureSpec(EE_PERTURBATION, "float32", (6,), ("dx", "dy", "dz", "rx", "ry", "rz"), "m, rad",
+                        "DART noise: the offset of the executed target from command.ee_target (world frame, rotation vector; zeros: none)"),  # fmt: skip
+            pose_feature(PRIV_OBJECT_POSE, "the target object's pose (simulator state, never a policy input)"),
+            FeatureSpec(PRIV_TARGET_REGION, "float32", (3,), ("x", "y", "half_size"), "m",
+                        "the target region's centre and half size (simulator state, never a policy input)"),  # fmt: skip
             source_feature("arm"),
             source_feature("hand"),
             intervention_feature(),

@@ -56,6 +56,7 @@ class VROperatorParams:
     tremor_m: float = 0.001
     tremor_hz: float = 8.0
     vr_yaw_deg: float = 0.0  # how the VR room frame is turned against the robot's world (the mapping hides it)
+    round_grasp_along_reach: bool = False  # a round object: fingers along the reach, not its invisible body axis (grasp_planner)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -237,7 +238,7 @@ class SimulatedVROperator:
         p = self.p
         self.attempts += 1
         away_from_arm = view.object_pose[:3].astype(float) - np.array([*self.arm_base_xy, 0.0])
-        pregrasp = top_down_pregrasp(self.hand, view.object_pose.astype(float), self.object_size, away_from_arm)
+        pregrasp = top_down_pregrasp(self.hand, view.object_pose.astype(float), self.object_size, away_from_arm, p.round_grasp_along_reach)
         pregrasp[:3] += np.asarray(p.position_error_m)
         if self.attempts == 1 and p.misjudge_m > 0:
             angle = self.rng.uniform(-np.pi, np.pi)

@@ -88,7 +88,7 @@ class LeRobotPolicy:
             self.frame_keys = tuple(dict.fromkeys([*(k for k in self.keys if k != step.latent_key), step.raw_key]))
         self.action_dim = int(policy.config.output_features[ACTION].shape[0])
         self._generator = torch.Generator()
-        self._last: tuple[int, np.ndarray] | None = None
+        self._last: tuple[Mapping[str, np.ndarray], np.ndarray] | None = None  # the observation itself: a freed one's id can be reused
         # DexVLA replans a chunk every n_action_steps and queues its first n: here the n are post-processed
         # together when planned (the unnormaliser is element-wise: each gets the bits it gets alone), not one
         # LeRobot pipeline call per tick. Any other policy keeps its own select_action.
@@ -112,14 +112,15 @@ class LeRobotPolicy:
         return queue is None or len(queue) == 0
 
     def act(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
-        """The policy's (A,) action for this observation, computed once per observation object."""
-        if self._last is not None and self._last[0] == id(obs):
+        """The policy's (A,) action for this observation, computed once per observation object (the arm
+        and hand views of one policy read the same tick)."""
+        if self._last is not None and self._last[0] is obs:
             return self._last[1]
         if self._chunked:
             if not self._planned:
                 self._plan(obs)
             out = self._planned.popleft()
-            self._last = (id(obs), out)
+            self._last = (obs, out)
             return out
         if not self.reads_observation():  # the next planned action: no frame to build, no noise to draw
             action = self.post(self.policy.select_action({}))
@@ -129,7 +130,7 @@ class LeRobotPolicy:
                 _seed_noise(self.policy, int(torch.randint(0, 2**31 - 1, (1,), generator=self._generator)))
                 action = self.post(self.policy.select_action(self.pre(frame)))
         out = action.reshape(-1).detach().cpu().numpy().astype(np.float64)
-        self._last = (id(obs), out)
+        self._last = (obs, out)
         return out
 
     def _plan(self, obs: Mapping[str, np.ndarray]) -> None:

@@ -120,15 +120,33 @@ def _hand_vla(policy: str, protocol: str, split: str | None = None) -> Callable[
     return source
 
 
-def _pi_uni_probe(reports: Reports) -> Ours | None:
-    r = reports.get("pi_uni_probe")
-    if not r:
-        return None
-    note = f"arm-hand DexVLA (enhance) from the base on {r['training']['episodes']} shared-autonomy sessions, arm_train pick-and-place, {SIMULATED}"
-    refs = [f"{name.replace('_', ' ')} {100 * r[name]['success']['rate']:.1f} %" for name in ("privileged_state", "scripted_expert") if name in r]
-    if refs:
-        note += f"; same trials with privileged state: {', '.join(refs)}"
-    return Ours.rate({t["index"]: bool(t["success"]) for t in r["trials"] if t["policy"] == "pi_uni_probe"}, note)
+def _sa_rate(variant: str) -> Callable[[Reports], Ours | None]:
+    """sa_demos' modelled trajectories/hour/person of one variant (shared autonomy with the DexGrasp-VLA copilot)."""
+
+    def source(reports: Reports) -> Ours | None:
+        r = reports.get("sa_demos")
+        if not r or "operator_time" not in r:
+            return None
+        n = int(r["attempts"][variant]["attempts"])
+        return Ours("value", round(float(r["operator_time"][variant]["trajectories_per_hour"]), 1), n,
+                    note=f"{SIMULATED}: operator-time model over {n} simulated sessions; DexGrasp-VLA copilot")  # fmt: skip
+
+    return source
+
+
+def _pi_uni(policy: str, split: str | None = None, protocol: str = "main") -> Callable[[Reports], Ours | None]:
+    """A policy's paired trials in pi_uni_eval (`main` plan or `occlusion`; all splits, or one)."""
+
+    def source(reports: Reports) -> Ours | None:
+        r = reports.get("pi_uni_eval")
+        if not r:
+            return None
+        rows = r["trials"] if protocol == "main" else r["occlusion_trials"]
+        trials = {t["index"]: bool(t["success"]) for t in rows if t["policy"] == policy and split in (None, t["split"])}
+        where = "pick-and-place" + (", scene cameras occluded from the grasp's start" if protocol == "occlusion" else "")
+        return Ours.rate(trials, f"{where}, arm action {r['action_space']}, learned from {SIMULATED}") if trials else None
+
+    return source
 
 
 def _grasp_check(reports: Reports) -> Ours | None:
@@ -144,24 +162,25 @@ PAPER_ROWS: tuple[PaperRow, ...] = (
        compare_to="pi_hand_origin"),
     _P("occlusion", "force_spatial", "force + spatial tactile f_tac-f + f_tac-s", 90.0, "%", "hand_vla_eval",
        _hand_vla("vla_force_spatial", "occlusion"), compare_to="force"),
-    _P("pi_uni", "overall", "pi_uni, all 50 objects", 88.7, "%", "pi_uni_eval"),
-    _P("pi_uni", "seen", "pi_uni, seen objects", 91.7, "%", "pi_uni_eval"),
-    _P("pi_uni", "unseen", "pi_uni, unseen objects", 85.6, "%", "pi_uni_eval"),
-    _P("enhancement", "xhand_origin", "Xhand: pi_uni-origin", 88.0, "%", "enhancement_eval"),
-    _P("enhancement", "xhand_enhance", "Xhand: pi_uni-enhance", 95.0, "%", "enhancement_eval", compare_to="xhand_origin"),
+    _P("pi_uni", "overall", "pi_uni (enhance), all 50 objects", 88.7, "%", "pi_uni_eval", _pi_uni("uni_enhance")),
+    _P("pi_uni", "seen", "pi_uni (enhance), seen objects", 91.7, "%", "pi_uni_eval", _pi_uni("uni_enhance", "arm_train")),
+    _P("pi_uni", "unseen", "pi_uni (enhance), unseen objects", 85.6, "%", "pi_uni_eval", _pi_uni("uni_enhance", "unseen")),
+    _P("enhancement", "xhand_origin", "Xhand: pi_uni-origin", 88.0, "%", "pi_uni_eval", _pi_uni("uni_origin")),
+    _P("enhancement", "xhand_enhance", "Xhand: pi_uni-enhance", 95.0, "%", "pi_uni_eval", _pi_uni("uni_enhance"), compare_to="xhand_origin"),
     _P("enhancement", "ry_h2_origin", "RY-H2 (ours: coupled6): pi_uni-origin", 71.0, "%", "enhancement_eval"),
     _P("enhancement", "ry_h2_enhance", "RY-H2 (ours: coupled6): pi_uni-enhance", 81.0, "%", "enhancement_eval", compare_to="ry_h2_origin"),
-    _P("enhancement", "occluded_origin", "Xhand, camera occlusion: pi_uni-origin", 19.0, "%", "enhancement_eval"),
-    _P("enhancement", "occluded_enhance", "Xhand, camera occlusion: pi_uni-enhance", 58.0, "%", "enhancement_eval", compare_to="occluded_origin"),
+    _P("enhancement", "occluded_origin", "Xhand, camera occlusion: pi_uni-origin", 19.0, "%", "pi_uni_eval", _pi_uni("uni_origin", protocol="occlusion")),
+    _P("enhancement", "occluded_enhance", "Xhand, camera occlusion: pi_uni-enhance", 58.0, "%", "pi_uni_eval",
+       _pi_uni("uni_enhance", protocol="occlusion"), compare_to="occluded_origin"),
     _P("tactile_unified", "without", "unified policy without tactile", 95.0, "%", "tactile_unified_eval"),
     _P("tactile_unified", "with", "unified policy with tactile (uniform fusion)", 82.0, "%", "tactile_unified_eval", compare_to="without"),
     _P("corrective", "round_1", "round 1: + 50 orientation-recovery trajectories", None, "%", "corrective_round",
        paper_text="handles orientation failures better than round 0"),
     _P("corrective", "round_2", "round 2: + 50 corner-case trajectories", None, "%", "corrective_round",
        compare_to="round_1", paper_text="improves corner placements over round 1"),
-    _P("collection_rate", "main_full", "main dataset, full teleoperation", 90.0, "trajectories/hour/person", "teleop_demo", _teleop_rate("full")),
-    _P("collection_rate", "main_shared", "main dataset, shared autonomy", 110.0, "trajectories/hour/person", "teleop_demo", _teleop_rate("shared"),
-       compare_to="main_full"),
+    _P("collection_rate", "main_full", "main dataset, full teleoperation", 90.0, "trajectories/hour/person", "sa_demos", _sa_rate("full")),
+    _P("collection_rate", "main_shared", "main dataset, shared autonomy (DexGrasp-VLA copilot)", 110.0, "trajectories/hour/person", "sa_demos",
+       _sa_rate("shared"), compare_to="main_full"),
     _P("collection_rate", "corrective_full", "corrective data, full teleoperation", 80.0, "trajectories/hour/person", "corrective_round"),
     _P("collection_rate", "corrective_shared", "corrective data, shared autonomy", 100.0, "trajectories/hour/person", "corrective_round",
        compare_to="corrective_full"),
@@ -194,6 +213,12 @@ PIPELINE_ROWS: tuple[PaperRow, ...] = (
        _hand_vla("vla_force_spatial_full", "clutter")),
     _P("pipeline", "lstm_clutter", "LSTM expert in clutter (triggered at the pre-grasp)", None, "%", "hand_vla_eval",
        _hand_vla("lstm", "clutter")),
-    _P("pipeline", "pi_uni_probe", "early arm-hand check: DexVLA (enhance, no tactile) from the base, 40 pick-and-place trials", None, "%",
-       "pi_uni_probe", _pi_uni_probe),
+    _P("pipeline", "teleop_rate_shared", "reference: shared autonomy with the force-adaptive copilot (teleop_demo), traj/h", None,
+       "trajectories/hour/person", "teleop_demo", _teleop_rate("shared")),
+    _P("pipeline", "teleop_rate_full", "reference: full teleoperation (teleop_demo), traj/h", None, "trajectories/hour/person", "teleop_demo",
+       _teleop_rate("full")),
+    _P("pipeline", "pi_uni_privileged", "pi_uni's privileged-state reference (no camera), pick-and-place over 50 objects", None, "%",
+       "pi_uni_eval", _pi_uni("privileged_state")),
+    _P("pipeline", "pi_uni_scripted", "the scripted expert that collected sa_demos, pick-and-place over 50 objects", None, "%",
+       "pi_uni_eval", _pi_uni("scripted_expert")),
 )  # fmt: skip

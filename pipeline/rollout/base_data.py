@@ -40,7 +40,7 @@ from pipeline.parallel import map_ordered
 from pipeline.paths import base_embodiment as embodiment
 from pipeline.rollout.collect import collect, fingerprint
 from pipeline.rollout.hand_demo import Recording, run_handheld_grasp
-from pipeline.rollout.hand_vla_demo import PublishedAttempts
+from pipeline.rollout.attempts import PublishedAttempts
 from pipeline.rollout.pick_place import PickPlaceSpec, run_pick_place
 from pipeline.seeding import derive_seed, rng
 from pipeline.sim.hand import WRIST_CAMERA, hand_spec

@@ -8,15 +8,13 @@ simulated handheld operator reaches the target's pre-grasp with the hand held op
 fingers (`Source.POLICY`) while the operator lifts and holds.
 
 The plan: each target object has a seeded sequence of attempts (scene seed, clutter companions,
-operator), independent of the cap and of the other objects. Rounds run each object's next attempts
-until it has its successes or has used the cap; the outcomes decide the next round, so the plan is
-deterministic from the project seed. Every attempt is staged, failures too: a resumed run reuses
-them all and the report sees every outcome; the dataset holds the successful ones.
+operator), run in rounds until it has its successes or has used the cap (pipeline/rollout/attempts.py);
+the dataset holds the successful ones.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -34,7 +32,8 @@ from pipeline.errors import DatasetError
 from pipeline.operators.handheld_operator import HandheldOperatorParams
 from pipeline.operators.handheld_operator import sample_params as operator_params
 from pipeline.paths import DatasetPaths
-from pipeline.rollout.collect import collect, file_digest, fingerprint
+from pipeline.rollout.attempts import AttemptPlan, PublishedAttempts, collect_in_rounds
+from pipeline.rollout.collect import file_digest, fingerprint
 from pipeline.rollout.hand_demo import Recording, grasp_task, run_handheld_grasp
 from pipeline.seeding import derive_seed, rng
 from pipeline.sim.hand import WRIST_CAMERA, hand_spec
@@ -61,50 +60,33 @@ class HandVLADemoSpec:
         return (self.target, *self.companions)
 
 
-class AttemptPlan:
-    """The seeded attempts of every target object, and which of them each round runs."""
+def attempt_plan(cfg: HandVLADemosConfig, catalog: Catalog, seed: int, operator_ranges: Mapping[str, Range]) -> AttemptPlan:
+    """The seeded attempts of every target object (pipeline/rollout/attempts.py): attempt k of a target
+    draws its clutter companions and operator from (seed, target name, k) alone."""
+    names = catalog.names(cfg.split)
+    if cfg.n_objects > len(names):
+        raise ValueError(f"hand_vla_demos.n_objects is {cfg.n_objects}; split {cfg.split!r} has {len(names)} objects")
+    if len(names) < cfg.clutter_objects[1]:
+        raise ValueError(f"split {cfg.split!r} has {len(names)} objects, fewer than the {cfg.clutter_objects[1]} a scene may hold (hand_vla_demos.clutter_objects)")
+    if cfg.n_objects:
+        chosen = rng(seed, STREAM, "targets").permutation(len(names))[: cfg.n_objects]
+        targets = [names[int(i)] for i in sorted(chosen)]
+    else:
+        targets = list(names)
+    ranges = dict(operator_ranges)
 
-    def __init__(self, cfg: HandVLADemosConfig, catalog: Catalog, seed: int, operator_ranges: Mapping[str, Range]) -> None:
-        names = catalog.names(cfg.split)
-        if cfg.n_objects > len(names):
-            raise ValueError(f"hand_vla_demos.n_objects is {cfg.n_objects}; split {cfg.split!r} has {len(names)} objects")
-        if len(names) < cfg.clutter_objects[1]:
-            raise ValueError(f"split {cfg.split!r} has {len(names)} objects, fewer than the {cfg.clutter_objects[1]} a scene may hold (hand_vla_demos.clutter_objects)")
-        if cfg.n_objects:
-            chosen = rng(seed, STREAM, "targets").permutation(len(names))[: cfg.n_objects]
-            self.targets = [names[int(i)] for i in sorted(chosen)]
-        else:
-            self.targets = list(names)
-        self.cfg, self.seed, self.pool = cfg, seed, names
-        self.operator_ranges = dict(operator_ranges)
-
-    def attempt(self, position: int, k: int) -> HandVLADemoSpec:
-        """Attempt `k` of target `position`: drawn from (seed, target name, k) alone."""
-        target = self.targets[position]
-        r = rng(self.seed, STREAM, target, k)
-        others = [n for n in self.pool if n != target]
-        lo, hi = self.cfg.clutter_objects
+    def attempt(position: int, k: int) -> HandVLADemoSpec:
+        target = targets[position]
+        r = rng(seed, STREAM, target, k)
+        others = [n for n in names if n != target]
+        lo, hi = cfg.clutter_objects
         picked = r.choice(len(others), size=int(r.integers(lo, hi + 1)) - 1, replace=False)
         return HandVLADemoSpec(
-            index=k * len(self.targets) + position, target=target, attempt=k, companions=tuple(others[int(j)] for j in picked),
-            seed=derive_seed(self.seed, STREAM, target, k), operator=operator_params(r, self.operator_ranges),
+            index=k * len(targets) + position, target=target, attempt=k, companions=tuple(others[int(j)] for j in picked),
+            seed=derive_seed(seed, STREAM, target, k), operator=operator_params(r, ranges),
         )  # fmt: skip
 
-    def every_attempt(self) -> list[HandVLADemoSpec]:
-        """Every attempt the cap allows, in index order."""
-        cap = self.cfg.max_attempts_per_object
-        return [self.attempt(p, k) for k in range(cap) for p in range(len(self.targets))]
-
-    def next_round(self, outcomes: Mapping[str, Sequence[bool]]) -> list[HandVLADemoSpec]:
-        """The attempts to run next, given each target's outcomes so far (in attempt order): as many
-        as it still lacks successes, within the cap; [] when every target is done."""
-        want, cap = self.cfg.successes_per_object, self.cfg.max_attempts_per_object
-        batch = []
-        for p, target in enumerate(self.targets):
-            done = list(outcomes.get(target, ()))
-            need = min(want - sum(done), cap - len(done))
-            batch += [self.attempt(p, k) for k in range(len(done), len(done) + max(need, 0))]
-        return sorted(batch, key=lambda s: s.index)
+    return AttemptPlan(targets, cfg.successes_per_object, cfg.max_attempts_per_object, attempt)
 
 
 def hand_vla_demo_episode(
@@ -130,18 +112,6 @@ def hand_vla_demo_episode(
 def hand_vla_demo_code(expert: str = EXPERT) -> tuple[str, ...]:
     """The modules an attempt runs (for the collection's code salt): this one, the episode, the expert."""
     return (__name__, "pipeline.rollout.hand_demo", policy_module(HAND_POLICIES, expert))
-
-
-class PublishedAttempts(EpisodeStore):
-    """The staged attempts a dataset holds: the successful ones (`successful_only`), or all of them."""
-
-    def __init__(self, store: EpisodeStore, successful_only: bool) -> None:
-        super().__init__(store.root, store.schema)
-        self.successful_only = successful_only
-
-    def done_indices(self) -> list[int]:
-        done = super().done_indices()
-        return [i for i in done if self.meta(i).success] if self.successful_only else done
 
 
 @dataclass
@@ -174,35 +144,14 @@ def collect_hand_vla_demos(
     its cap (resuming what is staged), then the dataset of the successful attempts. The expert is
     the LSTM at `checkpoint` (`expert`, `checkpoint`: another registry policy, None if it loads none)."""
     cfg, sim = params.hand_vla_demos, params.sim
-    plan = AttemptPlan(cfg, load_catalog(catalog_path), params.seed, params.hand_demos.ranges("operator"))
+    plan = attempt_plan(cfg, load_catalog(catalog_path), params.seed, params.hand_demos.ranges("operator"))
     schema = hand_vla_demos_schema_for(hand_spec(sim.hand), WRIST_CAMERA, (sim.image_height, sim.image_width))
     store = EpisodeStore(where.staging, schema)
     checkpoint = None if checkpoint is None else str(checkpoint)
     worker = partial(hand_vla_demo_episode, sim, str(catalog_path), expert, checkpoint)
     salt = expert + code_digest(*hand_vla_demo_code(expert)) + file_digest(*([checkpoint] if checkpoint else [])) + fingerprint(sim)  # + image size, hand
-    possible = {s.index: s for s in plan.every_attempt()}
-    outcomes: dict[str, list[bool]] = {}
-    rows: list[dict[str, Any]] = []
-    rejected: dict[int, dict] = {}
-    counts = {"collected": 0, "repaired": 0, "rounds": 0}
-    while batch := plan.next_round(outcomes):
-        counts["rounds"] += 1
-        # name every staged attempt a later round may reuse, or collect() would unstage it
-        ahead = [s for i, s in possible.items() if i in store and store.meta(i).params.get("spec_fingerprint") == fingerprint(s, salt)]
-        specs = sorted({s.index: s for s in (*ahead, *batch)}.values(), key=lambda s: s.index)
-        done = collect(store, specs, worker, workers, f"hand VLA demos, round {counts['rounds']}", salt)
-        counts["collected"] += done["collected"]
-        counts["repaired"] += done["repaired"]
-        now_rejected = store.rejected()
-        for s in batch:
-            if s.index in now_rejected:
-                rejected[s.index] = now_rejected[s.index]
-            rows.append(_attempt_row(s, store.meta(s.index).to_json() if s.index in store else now_rejected[s.index]))
-            outcomes.setdefault(s.target, []).append(rows[-1]["success"])
-    # the final plan alone: unstages what an earlier run staged beyond it (nothing runs again)
-    final = [possible[r["index"]] for r in sorted(rows, key=lambda r: r["index"]) if not r["rejected"]]
-    collect(store, final, worker, workers, "hand VLA demos, staged", salt)
-    counts |= {"attempts": len(rows), "reused": max(0, len(rows) - counts["collected"]), "rejected": len(rejected)}
+    done = collect_in_rounds(plan, store, worker, workers, "hand VLA demos", salt, _attempt_row)
+    rows, rejected, counts = done.rows, done.rejected, done.counts
     published = PublishedAttempts(store, successful_only=cfg.episodes == "successful")
     if not published.done_indices():
         raise DatasetError(
@@ -210,4 +159,4 @@ def collect_hand_vla_demos(
             f"{checkpoint} (reports/lstm_hand_eval) or set hand_vla_demos.episodes: all to keep failed attempts"
         )
     summary = publish_dataset(published, where, schema, int(sim.control_hz), card_info)
-    return VLADemoCollection(sorted(rows, key=lambda r: r["index"]), list(rejected.values()), plan.targets, summary, counts)
+    return VLADemoCollection(rows, rejected, plan.targets, summary, counts)

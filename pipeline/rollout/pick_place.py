@@ -27,15 +27,18 @@ from pipeline.sessionlog.recorder import SessionRecorder
 from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.env import DexEnv, EnvOptions
 from pipeline.sim.objects import Catalog, cached_catalog
+from pipeline.rollout.hand_demo import grasp_task
 from pipeline.sim.world import ARM_BASE_POS
 from pipeline.teleop.arm_slot import OperatorArm
-from pipeline.teleop.copilot import HandCopilot, HandSlot, OperatorHand, ProximityTrigger
+from pipeline.teleop.copilot import HandCopilot, HandSlot, OperatorHand, PolicyTrigger, ProximityTrigger
 from pipeline.teleop.mapping import MappingLimits
+from pipeline.teleop.noise import CommandNoise, NoiseParams
 from pipeline.teleop.session import SessionResult, run_session
 
 VARIANT_LABELS = {"shared": "shared autonomy", "full": "full teleoperation"}
 VARIANT_SOURCES = {"shared": "copilot", "full": "teleop"}  # who drove the hand: the episode's source
-COPILOT = "force_adaptive"  # the shared-autonomy hand copilot until DexGrasp-VLA exists
+COPILOT = "force_adaptive"  # the default copilot: the force-adaptive controller on the privileged proximity trigger
+COPILOTS = (COPILOT, "lerobot")  # lerobot: a LeRobot hand policy (DexGrasp-VLA) that decides its grasps itself
 
 
 @dataclass(frozen=True)
@@ -51,6 +54,18 @@ class PickPlaceSpec:
     controller: ForceAdaptiveParams  # the copilot (shared autonomy)
     hand_teleop: HandTeleopParams  # the operator's hand (full teleoperation)
     log_epoch: str  # the session log's time 0 (teleop_demo.log_epoch, ISO 8601 UTC)
+    copilot: str = COPILOT  # shared autonomy's hand policy (COPILOTS)
+    copilot_path: str = ""  # copilot lerobot: its pretrained_model folder (with its tactile latent step)
+    noise: NoiseParams = NoiseParams()  # DART noise on the executed arm targets (pipeline/teleop/noise.py)
+    target_side: int | None = None  # +1 / -1: the side of the target region (None: the scene draws it)
+
+    @property
+    def target(self) -> str:  # the target object, as a collection in rounds names it (pipeline/rollout/attempts.py)
+        return self.object
+
+    @property
+    def attempt(self) -> int:
+        return self.repeat
 
 
 def task_text(obj: str) -> str:
@@ -58,11 +73,18 @@ def task_text(obj: str) -> str:
 
 
 def hand_slot(spec: PickPlaceSpec, env: DexEnv) -> HandSlot:
-    """The copilot under shared autonomy, the operator's hand tracking under full teleoperation."""
+    """The copilot under shared autonomy, the operator's hand tracking under full teleoperation. The
+    force-adaptive copilot closes on the proximity trigger (privileged object pose); a LeRobot copilot
+    (DexGrasp-VLA) sees the wrist camera and touch and decides for itself, told "grasp the <object>"."""
     if spec.variant == "full":
         return OperatorHand()
-    policy = make_hand_policy(COPILOT, hand=env.hand, dt=env.dt, seed=spec.seed, params=spec.controller)
-    return HandCopilot(env.hand, policy, ProximityTrigger(env.hand, env.dt))
+    if spec.copilot == COPILOT:
+        policy = make_hand_policy(COPILOT, hand=env.hand, dt=env.dt, seed=spec.seed, params=spec.controller)
+        return HandCopilot(env.hand, policy, ProximityTrigger(env.hand, env.dt))
+    if spec.copilot not in COPILOTS:
+        raise ValueError(f"unknown copilot {spec.copilot!r}; known: {', '.join(COPILOTS)}")
+    policy = make_hand_policy(spec.copilot, hand=env.hand, dt=env.dt, seed=spec.seed, path=spec.copilot_path, task=grasp_task(spec.object))
+    return HandCopilot(env.hand, policy, PolicyTrigger())
 
 
 def run_pick_place(
@@ -77,10 +99,12 @@ def run_pick_place(
     placement: the scene's target placement (default, corner, orientation); companions: other objects
     on the table (at most 3: the pick_place scene holds 1..4)."""
     options = EnvOptions(mode="arm", scene="pick_place", max_time_s=max_time_s + 5, placement=placement)
+    if spec.variant == "shared" and spec.copilot != COPILOT and not render:
+        raise ValueError(f"copilot {spec.copilot!r} sees the wrist camera: run the session with render=True")
     env = DexEnv(replace(sim, render=render, tactile=True), catalog, options)
     recorder = None
     try:
-        obs, _ = env.reset(seed=derive_seed(spec.seed, "scene"), options={"objects": [spec.object, *companions]})
+        obs, _ = env.reset(seed=derive_seed(spec.seed, "scene"), options={"objects": [spec.object, *companions], "target_side": spec.target_side})
         row = catalog.row(spec.object)
         operator = SimulatedVROperator(
             spec.operator, env.hand, (row.size_x, row.size_y, row.size_z), rng(spec.seed, "vr_operator"),
@@ -91,9 +115,11 @@ def run_pick_place(
             cams = tuple(c for c in env.sim.cameras if f"image_{c}" in obs)
             recorder = recorder_type(
                 Path(log_path), arm_joints=UR.JOINTS, hand_joints=[a.joint for a in env.hand.actuators],
-                fingers=env.hand.finger_names, cameras=cams, metadata=session_metadata(spec), epoch=spec.log_epoch,
+                fingers=env.hand.finger_names, cameras=cams, metadata=session_metadata(spec) | {"target_region": list(env.layout.target_region or ())},
+                epoch=spec.log_epoch,
             )  # fmt: skip
-        arm = OperatorArm(operator, ArmIK(sim.hand, 1.0 / operator.rate_hz), limits, obs["arm_target"], sim.control_hz)
+        noise = CommandNoise(spec.noise, rng(spec.seed, "dart"), 1.0 / operator.rate_hz) if spec.noise.active else None
+        arm = OperatorArm(operator, ArmIK(sim.hand, 1.0 / operator.rate_hz), limits, obs["arm_target"], sim.control_hz, noise=noise)
         result = run_session(env, obs, arm, hand, recorder=recorder, max_time_s=max_time_s)
         signals = result.meta.pop("success")
         result.meta |= {
@@ -101,6 +127,7 @@ def run_pick_place(
             "signals": signals, "attempts": operator.attempts,
             "gave_up": operator.gave_up, "active_s": round(operator.active_s, 4),
             "dof": commanded_dof(env.hand, full_teleop=spec.variant == "full"), "operator_done": operator.done,
+            "copilot_grasps": int(getattr(hand, "grasps", 0)), "phase": operator.phase,
         }  # fmt: skip
         if recorder is not None:
             recorder.close(dict(result.meta))
@@ -117,6 +144,7 @@ def session_metadata(spec: PickPlaceSpec) -> dict[str, Any]:
         "index": spec.index, "variant": spec.variant, "object": spec.object, "repeat": spec.repeat, "seed": spec.seed,
         "task": task_text(spec.object), "operator": spec.operator.as_dict(), "controller": spec.controller.as_dict(),
         "hand_teleop": spec.hand_teleop.as_dict(), "operator_model": "simulated VR operator (pipeline/operators/vr_operator.py)",
+        "copilot": spec.copilot, "copilot_path": spec.copilot_path, "noise": spec.noise.as_dict(), "target_side": spec.target_side,
     }  # fmt: skip
 
 
@@ -132,17 +160,18 @@ def pick_place_episode(
     meta = EpisodeMeta(
         index=spec.index, source=VARIANT_SOURCES[spec.variant], task=task_text(spec.object),
         object_name=spec.object, seed=spec.seed, success=m["success"], signals=m["signals"],
-        params={k: m[k] for k in ("duration_s", "attempts", "gave_up", "active_s", "dof", "stale_samples", "anchors")}
+        params={k: m[k] for k in ("duration_s", "attempts", "gave_up", "active_s", "dof", "stale_samples", "anchors", "copilot_grasps", "phase")}
         | {"variant": spec.variant, "repeat": spec.repeat, "log": log.name, "operator": spec.operator.as_dict(),
-           "controller": spec.controller.as_dict(), "hand_teleop": spec.hand_teleop.as_dict()},
+           "controller": spec.controller.as_dict(), "hand_teleop": spec.hand_teleop.as_dict(), "copilot": spec.copilot,
+           "noise": spec.noise.as_dict(), "target_side": spec.target_side},
         events=m["events"], health=m["health"],
     )  # fmt: skip
     return meta, result.frames
 
 
-def pick_place_code() -> tuple[str, ...]:
+def pick_place_code(copilot: str = COPILOT) -> tuple[str, ...]:
     """The modules a session runs (for the collection's code salt): this one and its copilot's."""
-    return (__name__, policy_module(HAND_POLICIES, COPILOT))
+    return (__name__, policy_module(HAND_POLICIES, copilot))
 
 
 def default_spec(index: int, variant: str, obj: str, seed: int) -> PickPlaceSpec:

@@ -32,6 +32,9 @@ HAND_STATE = "/hand/joint_states"
 HAND_COMMAND = "/hand/command"
 ARM_ACTION = "/arm/action"
 EE_POSE = "/ee/pose"
+EE_COMMAND = "/ee/command"  # the hand pose the arm's joint targets give (forward kinematics), per tick
+EE_TARGET = "/arm/ee_target"  # the hand pose the tick's arm commands drive toward (the measured pose when none)
+EE_PERTURBATION = "/arm/ee_perturbation"  # DART: the executed target's offset from it, per tick (zeros: none)
 OBJECT_POSE = "/object/pose"
 TACTILE_RAW = "/tactile/raw"
 TACTILE_FORCE = "/tactile/resultant"
@@ -48,13 +51,15 @@ H264_KEYFRAME_INTERVAL = 300  # frames (10 s at 30 Hz): a seek decodes at most t
 JPEG_QUALITY = 90
 PNG_LEVEL = 1  # zlib level: speed over size (PNG is the lossless option)
 # Every H.264 camera frame decodes to within this PSNR of the rendered image (RGB, dB); check_roundtrip
-# (pipeline/data/mcap_convert.py) holds every converted teleop_demo episode to it. Measured on the
-# 96 x 128 renders of one shared-autonomy session per arm_train object (20 sessions, 16.9k frames)
-# at H264_CRF 22: worst frame 31.2 dB (a red mug filling the wrist camera), 0.1 % of frames below
-# 32.8, median 36.0 (benchmarks/session_logs.py measures its sessions the same way). The worst frames
-# are chroma-bound: 4:2:0 alone takes that frame to 32.5 dB, and CRF 20 gains it only 0.4 dB. The
-# bound leaves 1.2 dB below the worst frame seen. JPEG (JPEG_QUALITY, 4:4:4) stays above it; PNG is exact.
-IMAGE_PSNR_BOUND_DB = 30.0
+# (pipeline/data/mcap_convert.py) holds every converted session to it. On the 96 x 128 renders of one
+# shared-autonomy session per arm_train object (20 sessions, 16.9k frames) at H264_CRF 22 the worst
+# frame was 31.2 dB (a red mug filling the wrist camera), 0.1 % of frames below 32.8, median 36.0
+# (benchmarks/session_logs.py measures its sessions the same way); sa_demos' 200 sessions (~180k frames)
+# held two frames of a red mug under full teleoperation's closing fingers at 29.6 and 30.0 dB. The
+# worst frames are chroma-bound: 4:2:0 alone takes such a frame to ~32 dB, and CRF 20 gains only 0.4 dB.
+# The bound leaves 0.6 dB below the worst frame seen; a broken decode reads 10-15 dB. JPEG
+# (JPEG_QUALITY, 4:4:4) stays above it; PNG is exact.
+IMAGE_PSNR_BOUND_DB = 29.0
 
 # ---------------------------------------------------------------- the clock
 UNIX_EPOCH = "1970-01-01T00:00:00Z"  # the recorder's default epoch: log time = session time

@@ -31,7 +31,10 @@ from pipeline.sessionlog.format import (
     ARM_TARGET_POSE,
     CAMERA_PREFIX,
     DEFAULT_CHUNK_BYTES,
+    EE_COMMAND,
+    EE_PERTURBATION,
     EE_POSE,
+    EE_TARGET,
     EVENTS,
     HAND_COMMAND,
     HAND_STATE,
@@ -159,11 +162,14 @@ class SessionRecorder:
 
     def tick(
         self, t: float, obs: dict[str, np.ndarray], action_arm: np.ndarray, action_hand: np.ndarray,
-        arm_source: int, hand_source: int, intervention: bool,
+        arm_source: int, hand_source: int, intervention: bool, ee_target: np.ndarray | None = None,
+        perturbation: np.ndarray | None = None,
     ) -> None:  # fmt: skip
         """One 30 Hz tick: the env observation (arm mode: arm_qpos, hand_qpos, hand_effort, ee_pose,
-        object_pose, tactile_raw/force/slip, image_<camera>), the arm (6,) and hand (n,) joint targets
-        issued at this tick (rad), and who produced them (`Source` codes; intervention: operator took over)."""
+        ee_command, object_pose, tactile_raw/force/slip, image_<camera>), the arm (6,) and hand (n,) joint
+        targets issued at this tick (rad), who produced them (`Source` codes; intervention: operator took
+        over), the hand pose the arm commands drive toward (None: a joint-space command; the measured
+        pose is logged, as the dataset records it) and the DART offset of the executed target (None: zeros)."""
         ns = self._time("tick", t)
         labels = new_message(LABELS_SCHEMA, timestamp=stamp(ns), arm_source=int(Source.parse(arm_source)),
                              hand_source=int(Source.parse(hand_source)), intervention=bool(intervention))  # fmt: skip
@@ -184,6 +190,9 @@ class SessionRecorder:
             (ARM_ACTION, new_message(JOINT_COMMAND_SCHEMA, timestamp=ts, name=arm,
                                      position=float_list(action_arm, n_arm, "action_arm"))),
             (EE_POSE, pose_message(ns, "world", obs["ee_pose"])),
+            (EE_COMMAND, pose_message(ns, "world", obs["ee_command"])),
+            (EE_TARGET, pose_message(ns, "world", obs["ee_pose"] if ee_target is None else ee_target)),
+            (EE_PERTURBATION, tensor_message(ns, np.zeros(6, np.float32) if perturbation is None else np.asarray(perturbation, dtype=np.float32))),
             (OBJECT_POSE, pose_message(ns, "world", obs["object_pose"])),
             (TACTILE_RAW, tensor_message(ns, raw)),
             (TACTILE_FORCE, tensor_message(ns, obs["tactile_force"])),
@@ -261,6 +270,9 @@ class SessionRecorder:
         self._channel(HAND_COMMAND, JOINT_COMMAND_SCHEMA, tick, unit="rad")
         self._channel(ARM_ACTION, JOINT_COMMAND_SCHEMA, tick, unit="rad")
         self._channel(EE_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
+        self._channel(EE_COMMAND, POSE_SCHEMA, tick, frame_id="world", unit="m")
+        self._channel(EE_TARGET, POSE_SCHEMA, tick, frame_id="world", unit="m")
+        self._channel(EE_PERTURBATION, TENSOR_SCHEMA, tick, unit="m, rad", axes="dx,dy,dz,rx,ry,rz")
         self._channel(OBJECT_POSE, POSE_SCHEMA, tick, frame_id="world", unit="m")
         self._channel(TACTILE_RAW, TENSOR_SCHEMA, tick, unit="N", axes="finger,row,col,component")
         self._channel(TACTILE_FORCE, TENSOR_SCHEMA, tick, unit="N", axes="finger,axis")

@@ -29,6 +29,7 @@ from pipeline.sim import ur3e_constants as UR
 from pipeline.sim.hand import BASE_BODY, hand_spec, joint_range
 from pipeline.sim.hand import names as hand_names
 from pipeline.sim.health import PhysicsHealth
+from pipeline.sim.kinematics import ArmKinematics
 from pipeline.sim.objects import Catalog
 from pipeline.sim.observation import DEFERRED, Observation
 from pipeline.sim.physics import matrix_from_quat
@@ -43,6 +44,33 @@ PALM_DOWN_QUAT = (0.5, -0.5, 0.5, -0.5)  # hand z (fingers) -> world +x, hand y 
 TACTILE_KEYS = ("tactile_raw", "tactile_force", "tactile_slip")
 
 
+OCCLUSION_TRIGGERS = ("time", "grasp_start")
+GRASP_START_RAD = 0.15  # the hand's command this far from the open pose (any joint): the grasp has started
+
+
+@dataclass(frozen=True)
+class CameraOcclusion:
+    """Cameras blacked out on a schedule: from `start_s` after the trigger (`time`: the episode's start;
+    `grasp_start`: the first tick the hand's command leaves the open pose by GRASP_START_RAD) for
+    `duration_s` (None: to the end). The same schedule for every policy, so occluded trials stay paired."""
+
+    cameras: tuple[str, ...]
+    trigger: str = "grasp_start"
+    start_s: float = 0.0
+    duration_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.trigger not in OCCLUSION_TRIGGERS:
+            raise UnknownNameError("occlusion trigger", self.trigger, OCCLUSION_TRIGGERS)
+
+    def covers(self, t: float, grasp_start: float | None) -> bool:
+        t0 = 0.0 if self.trigger == "time" else grasp_start
+        if t0 is None:
+            return False
+        start = t0 + self.start_s
+        return start <= t + 1e-9 and (self.duration_s is None or t < start + self.duration_s - 1e-9)
+
+
 @dataclass(frozen=True)
 class EnvOptions:
     """What an episode looks like; everything else comes from SimConfig."""
@@ -53,6 +81,7 @@ class EnvOptions:
     split: str = "hand_train"  # objects are drawn from this split when not named
     n_objects: int = 1
     occlusion: tuple[float, float] | None = None  # images blacked out for t in [start, end) s
+    camera_occlusion: tuple[CameraOcclusion, ...] = ()  # per-camera schedules, by time or by event
     object_load: tuple[float, float, float] | None = None  # (start, end, fraction): a downward pull of fraction x its weight on the target for t in [start, end) s
     max_time_s: float = 20.0
 
@@ -100,14 +129,15 @@ class DexEnv(gym.Env):
     # ------------------------------------------------------------ episode
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
-        """Build a new scene. options: `objects` (names; the first is the target), `hand_pose` (7,)."""
+        """Build a new scene. options: `objects` (names; the first is the target), `hand_pose` (7,),
+        `target_side` (+1 / -1: the side of a target region, see pipeline/sim/scenes.py; None: drawn)."""
         super().reset(seed=seed)
         self._expire_observation()
         options = options or {}
         rng = make_rng(0 if seed is None else seed, "env.reset")
         names = list(options.get("objects") or self._draw_objects(rng))
         rows = [(name, self.catalog.row(name)) for name in names]
-        self.layout = make_scene(self.options.scene, rng, rows, self.options.placement)
+        self.layout = make_scene(self.options.scene, rng, rows, self.options.placement, options.get("target_side"))
         hand_pose = tuple(options.get("hand_pose", (*HANDHELD_START, *PALM_DOWN_QUAT)))
         world = WorldLayout(
             mode=self.options.mode, hand=self.sim.hand, objects=self.layout.objects,
@@ -115,6 +145,7 @@ class DexEnv(gym.Env):
         )  # fmt: skip
         self._build(world)
         self.time = 0.0
+        self.grasp_start_s: float | None = None  # env time of the first tick the hand's command left the open pose
         return self._observe(), self._info()
 
     def step(self, action: dict[str, np.ndarray]) -> tuple[dict, float, bool, bool, dict]:
@@ -130,6 +161,8 @@ class DexEnv(gym.Env):
             hand = self.guard("hand", action["hand"], (self.hand.n_actuators,))
             if hand is not None:
                 self._set_hand_target(np.clip(hand, self.action_space["hand"].low, self.action_space["hand"].high))
+                if self.grasp_start_s is None and float(np.abs(self._hand_target - self._open_target).max()) > GRASP_START_RAD:
+                    self.grasp_start_s = self.time
         arm_stream = np.zeros((1, 0))
         if "arm" in action:
             if self.options.mode != "arm":
@@ -210,6 +243,7 @@ class DexEnv(gym.Env):
         self._hand_act = np.array([m.actuator(a).id for a in self.hand_names.actuators])
         self._hand_qadr = np.array([m.joint(j).qposadr[0] for j in self.hand_names.joints])
         self._hand_target = self.hand.open_targets()
+        self._open_target = self._hand_target.copy()
         if world.mode == "arm":
             self._arm_act = np.array([m.actuator(a).id for a in UR.ACTUATOR_NAMES])
             self._arm_qadr = np.array([m.joint(j).qposadr[0] for j in UR.JOINT_NAMES])
@@ -217,6 +251,7 @@ class DexEnv(gym.Env):
             self._arm_target = np.array(world.arm_q, dtype=float)
             d.qpos[self._arm_qadr] = self._arm_target
             d.ctrl[self._arm_act] = self._arm_target
+            self._kinematics = ArmKinematics(self.sim.hand)  # where the arm's joint targets put the hand
         else:
             self._mocap = m.body(HAND_MOCAP).mocapid[0]
         d.qpos[self._hand_qadr] = self._hand_target
@@ -266,13 +301,15 @@ class DexEnv(gym.Env):
         if self.options.mode == "arm":
             obs["arm_qpos"] = d.qpos[self._arm_qadr].astype(np.float32)
             obs["arm_target"] = self._arm_target.astype(np.float32)
+            obs["ee_command"] = self._kinematics.pose(self._arm_target)
         self._put_tactile(obs)
         if self._cameras is not None:
             occ = self.options.occlusion
             occluded = occ is not None and occ[0] <= self.time < occ[1]
             images = self._cameras.blank() if occluded or not self.render_images else self._cameras.render(d)
+            dark = {c for o in self.options.camera_occlusion if o.covers(self.time, getattr(self, "grasp_start_s", None)) for c in o.cameras}
             for cam, img in images.items():
-                obs[f"image_{cam}"] = img
+                obs[f"image_{cam}"] = np.zeros_like(img) if cam in dark else img
         return self._deferring(obs)
 
     def _read_tactile(self) -> dict[str, np.ndarray]:
@@ -311,7 +348,7 @@ class DexEnv(gym.Env):
             "hand_qpos": box(n), "hand_effort": box(n), "hand_target": box(n), "ee_pose": box(7), "object_pose": box(7),
         }  # fmt: skip
         if self.options.mode == "arm":
-            spaces |= {"arm_qpos": box(6), "arm_target": box(6)}
+            spaces |= {"arm_qpos": box(6), "arm_target": box(6), "ee_command": box(7)}
         if self.sim.tactile:
             p = self.hand.pad
             spaces |= {"tactile_raw": box(len(self.hand.fingers), p.rows, p.cols, 3), "tactile_force": box(len(self.hand.fingers), 3), "tactile_slip": box(len(self.hand.fingers))}

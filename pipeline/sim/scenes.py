@@ -29,7 +29,9 @@ class SceneLayout:
     target_region: tuple[float, float, float] | None = None  # x, y, half-size
 
 
-SceneFn = Callable[[np.random.Generator, Sequence[tuple[str, object]], str], SceneLayout]
+# (rng, objects, placement, target_side) -> layout; target_side (+1 / -1: which side of the workspace the
+# target region lies on, None: drawn) matters only to scenes with a target region
+SceneFn = Callable[[np.random.Generator, Sequence[tuple[str, object]], str, float | None], SceneLayout]
 SCENES: dict[str, SceneFn] = {}
 SCENE_OBJECT_COUNT: dict[str, tuple[int, int]] = {}  # scene -> (min, max) number of objects
 
@@ -43,8 +45,13 @@ def register(name: str, n_objects: tuple[int, int]) -> Callable[[SceneFn], Scene
     return deco
 
 
-def make_scene(name: str, rng: np.random.Generator, objects: Sequence[tuple[str, object]], placement: str = "default") -> SceneLayout:
-    """Lay out `objects` ((name, catalog row) pairs, the first is the target) for scene `name`."""
+def make_scene(
+    name: str, rng: np.random.Generator, objects: Sequence[tuple[str, object]], placement: str = "default", target_side: float | None = None,
+) -> SceneLayout:  # fmt: skip
+    """Lay out `objects` ((name, catalog row) pairs, the first is the target) for scene `name`; `target_side`
+    (+1 / -1) puts a target region on that side of the workspace (None: the scene draws it)."""
+    if target_side is not None and target_side not in (-1, 1):
+        raise ValueError(f"target_side must be +1, -1 or None, got {target_side!r}")
     if name not in SCENES:
         raise UnknownNameError("scene", name, sorted(SCENES))
     if placement not in PLACEMENTS:
@@ -52,7 +59,7 @@ def make_scene(name: str, rng: np.random.Generator, objects: Sequence[tuple[str,
     lo, hi = SCENE_OBJECT_COUNT[name]
     if not lo <= len(objects) <= hi:
         raise ValueError(f"scene {name!r} takes {lo}..{hi} objects, got {len(objects)}")
-    return SCENES[name](rng, objects, placement)
+    return SCENES[name](rng, objects, placement, target_side)
 
 
 def resting_pose(row: object, quat: Sequence[float]) -> float:
@@ -93,13 +100,13 @@ def _footprint(row: object) -> float:
 
 
 @register("single", (1, 1))
-def single(rng: np.random.Generator, objects: Sequence[tuple[str, object]], placement: str) -> SceneLayout:
+def single(rng: np.random.Generator, objects: Sequence[tuple[str, object]], placement: str, target_side: float | None = None) -> SceneLayout:
     (name, row), = objects
     return SceneLayout((_place(name, row, _target_xy(rng, placement), _orientation(rng, placement)),))
 
 
 @register("clutter", (2, 8))
-def clutter(rng: np.random.Generator, objects: Sequence[tuple[str, object]], placement: str) -> SceneLayout:
+def clutter(rng: np.random.Generator, objects: Sequence[tuple[str, object]], placement: str, target_side: float | None = None) -> SceneLayout:
     """The target plus distractors scattered around it without overlap (rejection sampling)."""
     cx, cy = WORKSPACE_CENTER
     placed: list[PlacedObject] = []
@@ -118,9 +125,11 @@ def clutter(rng: np.random.Generator, objects: Sequence[tuple[str, object]], pla
 
 
 @register("pick_place", (1, 4))
-def pick_place(rng: np.random.Generator, objects: Sequence[tuple[str, object]], placement: str) -> SceneLayout:
-    """The target object on one side of the workspace, the target region on the other."""
+def pick_place(rng: np.random.Generator, objects: Sequence[tuple[str, object]], placement: str, target_side: float | None = None) -> SceneLayout:
+    """The target object on one side of the workspace, the target region on the other (`target_side`:
+    the region's, +1 = world -y; drawn when None, and drawn either way so the rest of the layout is the same)."""
     side = rng.choice([-1.0, 1.0])
+    side = side if target_side is None else float(target_side)
     cx, cy = WORKSPACE_CENTER
     region = (cx + rng.uniform(-0.03, 0.03), cy - side * 0.13, TARGET_HALF)
     layout = clutter(rng, objects, placement) if len(objects) > 1 else single(rng, objects, placement)

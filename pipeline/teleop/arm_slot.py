@@ -28,6 +28,7 @@ from pipeline.control.slots import ArmPolicy
 from pipeline.data.schema import Source
 from pipeline.guard import finite
 from pipeline.teleop.mapping import MappingLimits, RelativeMotionMapping
+from pipeline.teleop.noise import CommandNoise
 from pipeline.teleop.messages import OperatorInput, OperatorView, VRSample
 
 TAKEOVER, HANDBACK = "takeover", "handback"
@@ -45,6 +46,8 @@ class ArmTick:
     hand: np.ndarray | None = None  # the operator's latest retargeted hand joints (full teleoperation)
     stale: int = 0  # input sub-ticks without a fresh sample (the arm held)
     event: str | None = None  # TAKEOVER or HANDBACK when control changed hands at this tick
+    target: np.ndarray | None = None  # (7,) the hand pose the tick's last command drives toward: where the arm is sent by the tick's end (None: joint-space commands)
+    perturbation: np.ndarray | None = None  # (6,) DART offset the executed target had on top of `target` (None: none)
 
 
 class ArmSlot(Protocol):
@@ -64,9 +67,10 @@ class OperatorArm:
 
     def __init__(
         self, operator: OperatorInput, ik: ArmIK, limits: MappingLimits, q0: np.ndarray, control_hz: float,
-        realtime: bool = False,
+        realtime: bool = False, noise: CommandNoise | None = None,
     ) -> None:  # fmt: skip
         self.operator, self.ik = operator, ik
+        self.noise = noise  # DART: executed targets are perturbed, the recorded (mapped) ones are not
         self.rate_hz = operator.rate_hz
         self.mapping = RelativeMotionMapping(limits, 1.0 / self.rate_hz)
         self.q = np.asarray(q0, dtype=float).copy()
@@ -109,22 +113,26 @@ class OperatorArm:
         else:
             target = self.mapping.update(sample.pose, sample.buttons.engage, ee_pose)
         if target is not None:
-            self.q = self.ik.solve(self.q, target)
+            executed = target if self.noise is None else self.noise(target, self.mapping.engaged)
+            self.q = self.ik.solve(self.q, executed)
         return self.q.copy(), target
 
     def drive(self, samples: list[tuple[float, VRSample | None]], ee_pose: np.ndarray, recorder: Any = None) -> ArmTick:
         """The tick's commands from its samples."""
-        commands, release, hand = [], False, None
+        commands, release, hand, targets = [], False, None, []
         for ts, sample in samples:
             q, target = self.command(sample, ee_pose)
             commands.append(q)
+            targets.append(target)
             if sample is not None:
                 release |= sample.buttons.release
                 hand = sample.hand if sample.hand is not None else hand
             if recorder is not None:
                 recorder.arm_command(ts, q, target, self.mapping.engaged)
         stale = sum(s is None for _, s in samples)
-        return ArmTick(np.stack(commands), Source.OPERATOR, release=release, hand=hand, stale=stale)
+        offset = None if self.noise is None or targets[-1] is None else self.noise.offset.copy()
+        return ArmTick(np.stack(commands), Source.OPERATOR, release=release, hand=hand, stale=stale, target=targets[-1] if targets else None,
+                       perturbation=offset)  # fmt: skip
 
     def take_over(self, q_arm: np.ndarray) -> None:
         """Start driving from the arm's current target (someone else moved it): the next engage
@@ -152,10 +160,11 @@ class PolicyArm:
 
     def tick(self, obs: Mapping[str, np.ndarray], view: OperatorView, recorder: Any = None) -> ArmTick:
         commands = np.atleast_2d(np.asarray(self.policy.act(obs), dtype=float))
+        target = getattr(self.policy, "target", None)  # an end-effector policy's hand pose target (action_space.SpaceArmPolicy)
         if recorder is not None:
             for j, q in enumerate(commands):
-                recorder.arm_command(view.t + j / (self.control_hz * len(commands)), q, None, False)
-        return ArmTick(commands, Source.POLICY)
+                recorder.arm_command(view.t + j / (self.control_hz * len(commands)), q, target, False)
+        return ArmTick(commands, Source.POLICY, target=None if target is None else np.asarray(target, dtype=float).copy())
 
 
 class TakeoverArm:

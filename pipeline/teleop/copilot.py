@@ -11,7 +11,9 @@
 The default `ProximityTrigger` fires when the object sits between the open fingers and the hand has
 been still for a moment. It reads the object's pose from the simulator: privileged state standing
 in for the perception a vision-free controller lacks. A policy that sees (DexGrasp-VLA) decides for
-itself: give it `AlwaysTrigger`.
+itself: give it `PolicyTrigger`, which lets it act from the first tick and, after the operator's
+release, holds the hand open until the hand has moved away from where it let go (proprioception only),
+so the policy never closes again on the object it just placed.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from pipeline.sim.env import object_in_hand
 from pipeline.sim.hands.spec import HandSpec
 from pipeline.teleop.arm_slot import ArmTick
 
+REARM_M = 0.05  # PolicyTrigger: how far the hand moves from where it let go before the policy acts again
 STILL_SPEED_M_S = 0.03  # the hand counts as still below this speed ...
 STILL_S = 0.2  # ... for this long
 OPEN_TOLERANCE_RAD = 0.12  # every joint this close to the open pose: the hand is open
@@ -76,16 +79,29 @@ class ProximityTrigger:
         return self._still_s >= STILL_S and self.in_reach(obs)
 
 
-class AlwaysTrigger:
-    """For policies that decide the grasp themselves: the controller runs from the first tick."""
+    def on_release(self, obs: Mapping[str, np.ndarray]) -> None: ...
 
-    def reset(self) -> None: ...
 
-    def in_reach(self, obs: dict) -> bool:
-        return True
+class PolicyTrigger:
+    """For policies that decide the grasp themselves: the policy runs from the first tick; after a
+    release it waits until the hand base is `rearm_m` from where it was when the operator let go."""
 
-    def __call__(self, obs: dict) -> bool:
-        return True
+    def __init__(self, rearm_m: float = REARM_M) -> None:
+        self.rearm_m = rearm_m
+        self.reset()
+
+    def reset(self) -> None:
+        self._released_at: np.ndarray | None = None
+
+    def on_release(self, obs: Mapping[str, np.ndarray]) -> None:
+        self._released_at = np.asarray(obs["ee_pose"][:3], dtype=float).copy()
+
+    def in_reach(self, obs: Mapping[str, np.ndarray]) -> bool:
+        at = self._released_at
+        return at is not None and float(np.linalg.norm(np.asarray(obs["ee_pose"][:3], dtype=float) - at)) < self.rearm_m
+
+    def __call__(self, obs: Mapping[str, np.ndarray]) -> bool:
+        return not self.in_reach(obs)
 
 
 class HandSlot(Protocol):
@@ -103,7 +119,7 @@ class HandCopilot:
 
     source = Source.COPILOT
 
-    def __init__(self, hand: HandSpec, policy: HandPolicy, trigger: ProximityTrigger | AlwaysTrigger) -> None:
+    def __init__(self, hand: HandSpec, policy: HandPolicy, trigger: ProximityTrigger | PolicyTrigger) -> None:
         self.hand, self.policy, self.trigger = hand, policy, trigger
         self.name = policy.name
         self.open_pose = hand.open_targets()
@@ -123,6 +139,7 @@ class HandCopilot:
         release = arm.release
         if release and self.state == "grasping":
             self.state = "releasing"
+            self.trigger.on_release(obs)
         if self.state == "releasing" and not release and not self.trigger.in_reach(obs):
             self.state = "open"
             self.trigger.reset()

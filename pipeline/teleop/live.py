@@ -102,7 +102,8 @@ def _session(args: argparse.Namespace, stack: ExitStack) -> tuple:
         from pipeline.sessionlog.recorder import SessionRecorder
 
         cams = tuple(c for c in env.sim.cameras if f"image_{c}" in obs)
-        meta = {"object": obj, "seed": seed, "variant": "full" if args.full else "shared", "source": "replay" if args.replay else "live udp"}
+        meta = {"object": obj, "seed": seed, "variant": "full" if args.full else "shared", "source": "replay" if args.replay else "live udp",
+                "target_region": list(env.layout.target_region or ())}  # fmt: skip
         # a live session's log time is the wall clock: its epoch is when the session started
         recorder = stack.enter_context(SessionRecorder(args.log, arm_joints=UR.JOINTS, hand_joints=[a.joint for a in env.hand.actuators],
                                                        fingers=env.hand.finger_names, cameras=cams, metadata=meta,

@@ -51,6 +51,7 @@ def run_session(
     """Run one session from `obs` (just after `env.reset`) until the arm slot is done (the simulated
     operator finished its task, a replayed log ended) or `max_time_s`."""
     cameras = tuple(c for c in env.sim.cameras if f"image_{c}" in obs)
+    region = env.layout.target_region if env.layout else None
     rows: list[dict[str, np.ndarray]] = []
     events: list[dict[str, Any]] = []
     prev_q = obs["hand_qpos"].copy()
@@ -67,8 +68,8 @@ def run_session(
             if recorder is not None:
                 recorder.event(t, a.event)
         if recorder is not None:
-            recorder.tick(t, obs, a.commands[0], hand_cmd, int(a.source), int(hand.source), a.intervention)
-        rows.append(arm_hand_frame(obs, a.commands[0], hand_cmd, a.source, hand.source, a.intervention, cameras))
+            recorder.tick(t, obs, a.commands[0], hand_cmd, int(a.source), int(hand.source), a.intervention, a.target, a.perturbation)
+        rows.append(arm_hand_frame(obs, a.commands[0], hand_cmd, a.source, hand.source, a.intervention, cameras, a.target, region, a.perturbation))
         obs, _, _, _, info = env.step({"arm": a.commands, "hand": hand_cmd})
         tick += 1
         t = tick / env.sim.control_hz

@@ -14,7 +14,7 @@ from lerobot.datasets.compute_stats import compute_episode_stats
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from pipeline.data.derive import derive_dataset, read_schema
-from pipeline.data.schema import OBS_TACTILE_FORCE, FeatureSpec
+from pipeline.data.schema import OBS_TACTILE_FORCE, SCHEMA_VERSION, FeatureSpec
 from pipeline.errors import DatasetError
 from pipeline.paths import DatasetPaths
 
@@ -44,7 +44,7 @@ def test_a_derived_dataset_keeps_every_source_value_and_adds_the_feature_with_it
     np.testing.assert_array_equal(table[NORM.key], _norm({OBS_TACTILE_FORCE: table[OBS_TACTILE_FORCE]})[NORM.key])
     # the schema: the new feature after the last observation, in info.json, stats.json and every episode's stats
     derived = read_schema(out.root)
-    assert derived.id == "derived v1" and derived.keys == (*schema.keys[:5], NORM.key, *schema.keys[5:])
+    assert derived.id == f"derived v{SCHEMA_VERSION}" and derived.keys == (*schema.keys[:5], NORM.key, *schema.keys[5:])
     assert list(ds.meta.features)[: len(derived.keys)] == list(derived.keys)
     episodes = pq.read_table(f"{out.root}/meta/episodes/chunk-000/file-000.parquet").to_pylist()
     for ep in episodes:

@@ -11,7 +11,7 @@ from data_helpers import EPISODES, REPO_ID, episode_meta, stage, synthetic_frame
 
 from pipeline.data.episodes import EpisodeStore
 from pipeline.data.lerobot_writer import write_lerobot_dataset
-from pipeline.data.schema import DatasetSchema, Source, hand_demos_schema
+from pipeline.data.schema import SCHEMA_VERSION, DatasetSchema, Source, hand_demos_schema
 from pipeline.data.validate import validate_dataset
 from pipeline.errors import DatasetError
 from pipeline.sim.hand import hand_spec
@@ -24,7 +24,7 @@ def test_a_good_dataset_passes_with_its_summary(written, schema):
     assert s["episodes"] == 5 and s["frames"] == sum(n for _, _, n in EPISODES)
     assert s["per_source"]["controller"]["episodes"] == 3 and s["per_source"]["teleop"]["successes"] == 1
     assert s["frames_per_source"]["provenance.hand_source"] == {"controller": 77, "teleop": 71}
-    assert (s["schema"], s["schema_version"]) == ("hand_demos", 1)
+    assert (s["schema"], s["schema_version"]) == ("hand_demos", SCHEMA_VERSION)
 
 
 def test_nan_is_named_by_episode_feature_and_frame(tmp_path, schema, monkeypatch):
@@ -91,7 +91,7 @@ def test_missing_episode_metadata_and_other_schema_versions_fail(tmp_path, writt
     meta = json.loads((broken / "meta/dexcopilot.json").read_text())
     meta["schema"]["version"] = 0
     (broken / "meta/dexcopilot.json").write_text(json.dumps(meta))
-    with pytest.raises(DatasetError, match="written with schema hand_demos v0, expected hand_demos v1"):
+    with pytest.raises(DatasetError, match=f"written with schema hand_demos v0, expected hand_demos v{SCHEMA_VERSION}"):
         validate_dataset(broken, REPO_ID, schema)
 
 

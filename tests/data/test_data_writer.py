@@ -13,7 +13,7 @@ from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from pipeline.data.episodes import EpisodeStore
 from pipeline.data.lerobot_writer import write_lerobot_dataset
-from pipeline.data.schema import Source
+from pipeline.data.schema import SCHEMA_VERSION, Source
 from pipeline.errors import DatasetError
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -69,7 +69,7 @@ def test_stats_metadata_and_card(written, schema):
     card = (written / "README.md").read_text()
     assert "Synthetic hand demos for the data layer tests." in card
     assert "| controller | 3 | 77 | 2 | 66.7% |" in card and "| teleop | 2 | 71 | 1 | 50.0% |" in card
-    assert "`hand_demos` version 1" in card and meta["code_version"] in card
+    assert f"`hand_demos` version {SCHEMA_VERSION}" in card and meta["code_version"] in card
     assert "simulated operator model" in card and '"n_teleop": 2' in card
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from pipeline.data.episodes import EpisodeMeta, EpisodeStore
+from pipeline.data.recording import command_offset
 from pipeline.data.mcap_convert import check_roundtrip, session_frames
 from pipeline.data.schema import DatasetSchema, Source, arm_hand_schema
 from pipeline.errors import DatasetError
@@ -38,6 +39,8 @@ class Session:
     hand: list[np.ndarray] = field(default_factory=list)
     labels: list[tuple[int, int, bool]] = field(default_factory=list)
     vr: list[tuple[float, VRSample | None]] = field(default_factory=list)
+    targets: list[np.ndarray | None] = field(default_factory=list)  # the hand target each tick's commands drove toward
+    target_region: tuple[float, float, float] = (0.05, -0.13, 0.06)
 
 
 def render_like(gen: np.random.Generator, k: int) -> np.ndarray:
@@ -63,6 +66,7 @@ def obs_at(gen: np.random.Generator, cameras: tuple[str, ...], k: int = 0) -> di
         "arm_qpos": gen.normal(size=6).astype(f32), "hand_qpos": gen.normal(size=12).astype(f32),
         "hand_effort": gen.normal(size=12).astype(f32), "hand_target": gen.normal(size=12).astype(f32),
         "ee_pose": gen.normal(size=7).astype(f32), "object_pose": gen.normal(size=7).astype(f32),
+        "ee_command": gen.normal(size=7).astype(f32),
         "tactile_raw": gen.normal(size=(5, 10, 12, 3)).astype(f32),
         "tactile_force": gen.normal(size=(5, 3)).astype(f32),
         "tactile_slip": gen.random(5).astype(f32),
@@ -80,7 +84,7 @@ def record(path: Path, cameras: tuple[str, ...] = (), n_ticks: int = 20, seed: i
     gen = np.random.default_rng(seed)
     s = Session(cameras)
     with SessionRecorder(path, arm_joints=ARM, hand_joints=HAND, fingers=FINGERS, cameras=cameras,
-                         metadata={"task": "pick", "seed": seed}, epoch=EPOCH, **kw) as rec:  # type: ignore[arg-type]
+                         metadata={"task": "pick", "seed": seed, "target_region": list(s.target_region)}, epoch=EPOCH, **kw) as rec:  # type: ignore[arg-type]
         t = 0.0
         for k in range(n_ticks):
             for j in range(SUB):
@@ -91,12 +95,16 @@ def record(path: Path, cameras: tuple[str, ...] = (), n_ticks: int = 20, seed: i
                     hand=gen.normal(size=12) if k % 2 else None,
                 )  # fmt: skip
                 rec.vr_sample(ts, sample)
-                rec.arm_command(ts, gen.normal(size=6), None if stale else gen.normal(size=7), k > 2)
+                q, target = gen.normal(size=6), None if stale else gen.normal(size=7)
+                rec.arm_command(ts, q, target, k > 2)
                 s.vr.append((ts, sample))
+                if j == 0:
+                    s.targets.append(target)
             obs = obs_at(gen, cameras, k)
             arm, hand = gen.normal(size=6), gen.normal(size=12)
             labels = (int(Source.OPERATOR), int(Source.COPILOT if k < 10 else Source.OPERATOR), k >= 10)
-            rec.tick(t, obs, arm, hand, *labels)
+            target = s.targets[-1]
+            rec.tick(t, obs, arm, hand, *labels, ee_target=target, perturbation=None if target is None else target[:6] * 0.01)
             s.tick_t.append(t)
             s.obs.append(obs)
             s.arm.append(arm)
@@ -111,11 +119,17 @@ def expected_frames(s: Session) -> dict[str, np.ndarray]:
     f32 = np.float32
     frames = {
         "observation.state": np.stack([np.concatenate([o["arm_qpos"], o["hand_qpos"]]) for o in s.obs]).astype(f32),
+        "observation.ee_pose": np.stack([o["ee_pose"] for o in s.obs]),
+        "observation.ee_command_offset": np.stack([command_offset(o["ee_pose"], o["ee_command"]) for o in s.obs]),
         "observation.effort": np.stack([o["hand_effort"] for o in s.obs]),
         "observation.tactile.raw": np.stack([o["tactile_raw"] for o in s.obs]),
         "observation.tactile.force": np.stack([o["tactile_force"] for o in s.obs]),
         "observation.tactile.slip": np.stack([o["tactile_slip"] for o in s.obs]),
         "action": np.stack([np.concatenate([a, h]) for a, h in zip(s.arm, s.hand, strict=True)]).astype(f32),
+        "command.ee_target": np.stack([o["ee_pose"] if t is None else t for o, t in zip(s.obs, s.targets, strict=True)]).astype(f32),
+        "command.ee_perturbation": np.stack([np.zeros(6, f32) if t is None else (t[:6] * 0.01).astype(f32) for t in s.targets]),
+        "privileged.object_pose": np.stack([o["object_pose"] for o in s.obs]),
+        "privileged.target_region": np.tile(np.asarray(s.target_region, f32), (len(s.obs), 1)),
         "provenance.arm_source": np.array([[lab[0]] for lab in s.labels], dtype=np.int64),
         "provenance.hand_source": np.array([[lab[1]] for lab in s.labels], dtype=np.int64),
         "provenance.intervention": np.array([[int(lab[2])] for lab in s.labels], dtype=np.int64),

@@ -52,3 +52,33 @@ def random_batch(config: DexVLAConfig, batch_size: int, seed: int = 0) -> dict[s
 
 def dataset_root(ds: LeRobotDataset) -> Path:
     return Path(ds.root)
+
+
+def tiny_checkpoint(
+    out: Path, action_names: list[str], cameras: tuple[str, ...], image_hw: tuple[int, int], extra_state: dict[str, int] | None = None,
+    state_dim: int | None = None, seed: int = 0,
+) -> str:
+    """A tiny random DexVLA saved as a LeRobot pretrained_model folder (no tactile input): cameras, language,
+    `observation.state` (`state_dim`, default the action's width) and `extra_state` {key: dim}. Unit stats."""
+    from lerobot.policies.factory import make_pre_post_processors
+
+    from pipeline.policies.dexvla import DexVLAPolicy
+
+    inputs = {f"observation.images.{c}": PolicyFeature(FeatureType.VISUAL, (3, *image_hw)) for c in cameras}
+    inputs["observation.state"] = PolicyFeature(FeatureType.STATE, (state_dim or len(action_names),))
+    inputs |= {k: PolicyFeature(FeatureType.STATE, (d,)) for k, d in (extra_state or {}).items()}
+    config = DexVLAConfig(
+        device="cpu", input_features=inputs, output_features={"action": PolicyFeature(FeatureType.ACTION, (len(action_names),))},
+        action_feature_names=list(action_names), cameras=list(cameras), tactile="none", extra_state=list(extra_state or {}),
+        dim_model=32, n_heads=2, n_trunk_layers=1, dim_feedforward=64, dim_expert=32, n_expert_layers=1, expert_dim_feedforward=64,
+        vision_channels=[8, 16], vision_token_grid=[1, 2], chunk_size=6, n_action_steps=3, num_inference_steps=2, tokenizer_max_length=12,
+    )  # fmt: skip
+    torch.manual_seed(seed)
+    policy = DexVLAPolicy(config)
+    stats = {k: {"mean": torch.zeros(ft.shape[-1]), "std": torch.full((ft.shape[-1],), 0.01 if k == "action" else 1.0)}
+             for k, ft in {**config.input_features, **config.output_features}.items() if ft.type is not FeatureType.VISUAL}  # fmt: skip
+    pre, post = make_pre_post_processors(config, dataset_stats=stats)
+    out.mkdir(parents=True, exist_ok=True)
+    for thing in (policy, pre, post):
+        thing.save_pretrained(out)
+    return str(out)

@@ -29,7 +29,7 @@ def write_log(path: Path, ticks: int = 90) -> None:
         for k in range(ticks):
             t = k / 30
             obs = {"arm_qpos": gen.normal(size=6), "hand_qpos": gen.normal(size=12), "hand_effort": gen.normal(size=12),
-                   "ee_pose": np.array([0, 0, 0.2, 1, 0, 0, 0.0]), "object_pose": np.array([0, 0, 0, 1, 0, 0, 0.0]),
+                   "ee_pose": np.array([0, 0, 0.2, 1, 0, 0, 0.0]), "ee_command": np.array([0, 0, 0.21, 1, 0, 0, 0.0]), "object_pose": np.array([0, 0, 0, 1, 0, 0, 0.0]),
                    "tactile_raw": gen.normal(size=(5, 10, 12, 3)).astype(np.float32), "tactile_force": np.zeros((5, 3), np.float32),
                    "tactile_slip": np.zeros(5, np.float32)}  # fmt: skip
             for j in range(3):

@@ -27,6 +27,11 @@ def _teleop_report() -> dict:
             "operator_time": {"shared": {"trajectories_per_hour": 120.04}, "full": {"trajectories_per_hour": 100.0}}}  # fmt: skip
 
 
+def _sa_report() -> dict:
+    """sa_demos' report as the collection-rate rows read it (the same modelled figures as _teleop_report's)."""
+    return {"attempts": {"shared": {"attempts": 10}, "full": {"attempts": 10}}, "operator_time": _teleop_report()["operator_time"]}
+
+
 def _rows(summary: dict) -> dict:
     return {r["key"]: r for t in summary["tables"] for r in t["rows"]} | {r["key"]: r for r in summary["pipeline"]}
 
@@ -44,13 +49,14 @@ def test_nothing_run_means_every_row_missing_and_no_number():
 
 
 def test_measured_rows_carry_n_wilson_interval_and_source_stage():
-    s = S.build({"lstm_hand_eval": _eval_report([True] * 9 + [False]), "teleop_demo": _teleop_report()})
+    s = S.build({"lstm_hand_eval": _eval_report([True] * 9 + [False]), "teleop_demo": _teleop_report(), "sa_demos": _sa_report()})
     rows = _rows(s)
     lstm = rows["pipeline.lstm_unseen"]["ours"]
     assert (lstm["successes"], lstm["n"], lstm["value"]) == (9, 10, 0.9)
     assert lstm["ci95"] == pytest.approx([0.5958, 0.9821], abs=1e-4)  # Wilson 9/10
     shared = rows["collection_rate.main_shared"]
-    assert shared["ours"]["value"] == 120.0 and shared["ours"]["n"] == 10 and shared["stage"] == "teleop_demo"
+    assert shared["ours"]["value"] == 120.0 and shared["ours"]["n"] == 10 and shared["stage"] == "sa_demos"
+    assert rows["pipeline.teleop_rate_shared"]["ours"]["value"] == 120.0  # the force-adaptive copilot's rate: a reference row
     assert shared["direction"]["verdict"] == "same direction, untested"  # modelled values: no test, never "reproduced"
     assert s["counts"]["measured"] == 2 and s["counts"]["reproduced"] == 0
     assert S.metrics(s)["ours"]["collection_rate"] == {"main_full": 100.0, "main_shared": 120.0}
@@ -107,7 +113,7 @@ def test_update_readme_needs_the_markers(tmp_path):
 
 
 def test_figure_and_csv(tmp_path):
-    s = S.build({"lstm_hand_eval": _eval_report([True] * 7 + [False] * 3), "teleop_demo": _teleop_report()})
+    s = S.build({"lstm_hand_eval": _eval_report([True] * 7 + [False] * 3), "teleop_demo": _teleop_report(), "sa_demos": _sa_report()})
     assert S.plot(s, tmp_path / "summary.png").stat().st_size > 10_000
     lines = S.write_rows_csv(s, tmp_path / "rows.csv").read_text().splitlines()
     assert lines[0] == "row,ours,paper" and "collection_rate.main_shared,120.0,110.0" in lines and "pipeline.lstm_unseen,70.0," in lines
@@ -118,7 +124,7 @@ def test_compare_lists_changed_rows_between_commits(tmp_path, monkeypatch, capsy
     git("init", "-q")
     (tmp_path / "reports").mkdir()
     for i, lstm in enumerate(([True] * 9 + [False], [True] * 6 + [False] * 4)):
-        s = S.build({"lstm_hand_eval": _eval_report(lstm), "teleop_demo": _teleop_report()})
+        s = S.build({"lstm_hand_eval": _eval_report(lstm), "teleop_demo": _teleop_report(), "sa_demos": _sa_report()})
         (tmp_path / "reports/summary.json").write_text(json.dumps(s))
         git("add", "-A")
         git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", f"c{i}")

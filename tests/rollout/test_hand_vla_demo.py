@@ -19,7 +19,8 @@ from pipeline.paths import DatasetPaths
 from pipeline.policies.hand_data import HandDims
 from pipeline.policies.lstm_hand import LSTMHandPolicy, Normalization, input_dim
 from pipeline.rollout.hand_demo import plan_hand_demos
-from pipeline.rollout.hand_vla_demo import PREGRASP_EVENT, AttemptPlan, PublishedAttempts, collect_hand_vla_demos, hand_vla_demo_episode
+from pipeline.rollout.attempts import PublishedAttempts
+from pipeline.rollout.hand_vla_demo import PREGRASP_EVENT, attempt_plan, collect_hand_vla_demos, hand_vla_demo_episode
 from pipeline.seeding import derive_seed
 from pipeline.sim.hand import WRIST_CAMERA, hand_spec
 from pipeline.sim.objects import save_catalog
@@ -29,7 +30,7 @@ XHAND = hand_spec("xhand")
 WRIST = image_key(WRIST_CAMERA)
 
 
-def _play(plan: AttemptPlan, outcome) -> dict[str, list[bool]]:
+def _play(plan, outcome) -> dict[str, list[bool]]:
     """Run the rounds with `outcome(spec) -> bool` standing in for the simulator."""
     outcomes: dict[str, list[bool]] = {}
     while batch := plan.next_round(outcomes):
@@ -39,7 +40,7 @@ def _play(plan: AttemptPlan, outcome) -> dict[str, list[bool]]:
 
 
 def test_first_round_plans_three_successes_for_every_object(catalog):
-    plan = AttemptPlan(HandVLADemosConfig(), catalog, 0, RANGES)
+    plan = attempt_plan(HandVLADemosConfig(), catalog, 0, RANGES)
     first = plan.next_round({})
     names = catalog.names("hand_train")
     assert plan.targets == names and len(first) == 180
@@ -47,13 +48,13 @@ def test_first_round_plans_three_successes_for_every_object(catalog):
     assert sorted(s.index for s in first) == list(range(180))
     for s in first:
         assert 3 <= len(s.objects) <= 6 and len(set(s.objects)) == len(s.objects) and set(s.objects) <= set(names)
-    assert first == AttemptPlan(HandVLADemosConfig(), catalog, 0, RANGES).next_round({})
-    assert [s.seed for s in first] != [s.seed for s in AttemptPlan(HandVLADemosConfig(), catalog, 1, RANGES).next_round({})]
+    assert first == attempt_plan(HandVLADemosConfig(), catalog, 0, RANGES).next_round({})
+    assert [s.seed for s in first] != [s.seed for s in attempt_plan(HandVLADemosConfig(), catalog, 1, RANGES).next_round({})]
 
 
 def test_rounds_stop_at_the_successes_or_the_cap(catalog):
     cfg = HandVLADemosConfig(max_attempts_per_object=6)
-    plan = AttemptPlan(cfg, catalog, 0, RANGES)
+    plan = attempt_plan(cfg, catalog, 0, RANGES)
     hard = set(catalog.names("hand_train")[:5])  # these never succeed
     outcomes = _play(plan, lambda s: s.target not in hard and s.seed % 3 != 0)
     assert set(outcomes) == set(plan.targets)
@@ -65,17 +66,17 @@ def test_rounds_stop_at_the_successes_or_the_cap(catalog):
     assert len({len(d) for d in outcomes.values()}) > 2  # some took 3 attempts, some more, some hit the cap
     assert plan.next_round({"x": [True] * 3} | dict.fromkeys(plan.targets, [False] * 6)) == []
     # an attempt is drawn from (seed, target, k) alone: a higher cap only adds attempts
-    wider = AttemptPlan(replace(cfg, max_attempts_per_object=9), catalog, 0, RANGES)
+    wider = attempt_plan(replace(cfg, max_attempts_per_object=9), catalog, 0, RANGES)
     assert all(plan.attempt(p, k) == wider.attempt(p, k) for p in range(60) for k in range(6))
 
 
 def test_subset_and_bad_sizes(catalog):
     cfg = HandVLADemosConfig(n_objects=2, successes_per_object=1, max_attempts_per_object=2)
-    plan = AttemptPlan(cfg, catalog, 0, RANGES)
-    assert len(plan.targets) == 2 and plan.targets == AttemptPlan(cfg, catalog, 0, RANGES).targets
+    plan = attempt_plan(cfg, catalog, 0, RANGES)
+    assert len(plan.targets) == 2 and plan.targets == attempt_plan(cfg, catalog, 0, RANGES).targets
     assert [s.index for s in plan.next_round({})] == [0, 1]
     with pytest.raises(ValueError, match="n_objects is 61"):
-        AttemptPlan(replace(cfg, n_objects=61), catalog, 0, RANGES)
+        attempt_plan(replace(cfg, n_objects=61), catalog, 0, RANGES)
     from pipeline.errors import ConfigError
 
     with pytest.raises(ConfigError, match="max_attempts_per_object"):
@@ -83,7 +84,7 @@ def test_subset_and_bad_sizes(catalog):
 
 
 def test_collection_seeds_are_disjoint_from_evaluation_seeds(catalog):
-    plan = AttemptPlan(HandVLADemosConfig(), catalog, 0, RANGES)
+    plan = attempt_plan(HandVLADemosConfig(), catalog, 0, RANGES)
     ours = {x for s in plan.every_attempt() for x in (s.seed, derive_seed(s.seed, "scene"))}
     evaluation = {x for trials in plan_trials(HandVLAEvalConfig(), catalog, 0, RANGES).values() for x in trial_seeds(trials)}
     demos = {s.seed for s in plan_hand_demos(HandDemosConfig(), catalog, 0)}
@@ -102,7 +103,7 @@ def lstm_checkpoint(tmp_path_factory):
 
 def test_an_attempt_records_the_open_approach_then_the_expert_with_the_wrist_camera(tmp_path, catalog, lstm_checkpoint):
     save_catalog(catalog.df, tmp_path / "catalog.parquet")
-    spec = AttemptPlan(HandVLADemosConfig(), catalog, 0, RANGES).attempt(0, 0)
+    spec = attempt_plan(HandVLADemosConfig(), catalog, 0, RANGES).attempt(0, 0)
     meta, frames = hand_vla_demo_episode(SimConfig(), tmp_path / "catalog.parquet", "lstm", str(lstm_checkpoint), spec)
     frames = hand_vla_demos_schema_for(XHAND, WRIST_CAMERA, (96, 128)).check_frames(frames, "attempt")
     source = frames[HAND_SOURCE][:, 0]
@@ -120,7 +121,7 @@ def test_an_attempt_records_the_open_approach_then_the_expert_with_the_wrist_cam
 
 
 def test_published_attempts_are_the_successes(tmp_path, catalog):
-    spec = AttemptPlan(HandVLADemosConfig(), catalog, 0, RANGES).attempt(1, 0)
+    spec = attempt_plan(HandVLADemosConfig(), catalog, 0, RANGES).attempt(1, 0)
     save_catalog(catalog.df, tmp_path / "catalog.parquet")
     meta, frames = hand_vla_demo_episode(SimConfig(), tmp_path / "catalog.parquet", "force_adaptive", None, spec)
     store = EpisodeStore(tmp_path / "staging", hand_vla_demos_schema_for(XHAND, WRIST_CAMERA, (96, 128)))

@@ -31,7 +31,7 @@ def obs(t: float, cameras: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     out = {
         "arm_qpos": gen.normal(size=6).astype(np.float32), "hand_qpos": gen.normal(size=12).astype(np.float32),
         "hand_effort": gen.normal(size=12).astype(np.float32), "hand_target": np.zeros(12, np.float32),
-        "ee_pose": np.array([0.1, 0.2, 0.3, 0.5, -0.5, 0.5, -0.5], np.float32),
+        "ee_pose": np.array([0.1, 0.2, 0.3, 0.5, -0.5, 0.5, -0.5], np.float32), "ee_command": np.array([0.11, 0.2, 0.3, 0.5, -0.5, 0.5, -0.5], np.float32),
         "object_pose": np.array([0.0, 0.0, 0.05, 1.0, 0.0, 0.0, 0.0], np.float32),
         "tactile_raw": np.zeros((5, 10, 12, 3), np.float32), "tactile_force": np.zeros((5, 3), np.float32),
         "tactile_slip": np.zeros(5, np.float32),

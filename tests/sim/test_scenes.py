@@ -57,3 +57,17 @@ def test_scene_errors(catalog):
         make_scene("kitchen", np.random.default_rng(0), _rows(catalog, 1))
     with pytest.raises(ValueError, match="scene 'single' takes 1..1 objects, got 2"):
         make_scene("single", np.random.default_rng(0), _rows(catalog, 2))
+
+
+def test_a_target_side_puts_the_region_there_and_changes_nothing_else(catalog):
+    rows = _rows(catalog, 1, "arm_train")
+    for seed in range(12):
+        drawn = make_scene("pick_place", np.random.default_rng(seed), rows)
+        for side in (1, -1):
+            forced = make_scene("pick_place", np.random.default_rng(seed), rows, target_side=side)
+            assert np.sign(forced.target_region[1] - 0.0) == -side  # +1: the region at world -y
+            assert np.sign(forced.objects[0].pos[1]) == side  # the object on the other side
+            if np.sign(drawn.target_region[1]) == -side:
+                assert forced == drawn  # the side it would have drawn: the very same layout
+    with pytest.raises(ValueError, match="target_side"):
+        make_scene("pick_place", np.random.default_rng(0), rows, target_side=2)

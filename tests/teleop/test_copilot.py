@@ -6,7 +6,7 @@ import numpy as np
 from pipeline.data.schema import Source
 from pipeline.sim.hand import hand_spec
 from pipeline.teleop.arm_slot import ArmTick
-from pipeline.teleop.copilot import AlwaysTrigger, HandCopilot, ProximityTrigger, grasp_box
+from pipeline.teleop.copilot import HandCopilot, PolicyTrigger, ProximityTrigger, grasp_box
 
 HAND = hand_spec("xhand")
 PALM_DOWN = np.array([0.5, -0.5, 0.5, -0.5])  # hand y (palmar) -> world -z, fingers -> world +x
@@ -66,5 +66,18 @@ def test_a_moving_hand_does_not_trigger():
 
 
 def test_always_trigger_runs_the_policy_from_the_start():
-    copilot = HandCopilot(HAND, _Closer(), AlwaysTrigger())
+    copilot = HandCopilot(HAND, _Closer(), PolicyTrigger())
     assert np.allclose(copilot.act(_obs(0.5), _arm(False)), 0.7)
+
+
+def test_a_policy_trigger_holds_open_after_a_release_until_the_hand_moved_away():
+    """A policy that decides its own grasps (DexGrasp-VLA) is not run on the object it just let go:
+    after the release the hand stays open until it is 5 cm from where it released, then the policy acts."""
+    closer = _Closer()
+    copilot = HandCopilot(HAND, closer, PolicyTrigger())
+    assert np.allclose(copilot.act(_obs(0.04), _arm(False)), 0.7) and copilot.state == "grasping"
+    assert np.allclose(copilot.act(_obs(0.04), _arm(True)), HAND.open_targets())  # released: open
+    for dx in (0.0, 0.02, 0.04):  # the operator lifts away: still within 5 cm
+        assert np.allclose(copilot.act(_obs(0.04, ee_x=dx), _arm(False)), HAND.open_targets()), dx
+    assert np.allclose(copilot.act(_obs(0.04, ee_x=0.06), _arm(False)), 0.7)  # away: the policy acts again
+    assert copilot.grasps == 2 and closer.resets == 2

@@ -36,6 +36,9 @@ class DexVLAConfig(PreTrainedConfig):
             Each camera gets its own CNN encoder. [] = no vision.
         use_language: tokenise the `task` instruction with the shipped vocabulary and embed it.
         use_state: read `observation.state` (arm joints then hand joints, or hand joints only).
+        extra_state: more 1-D observation features, each projected to a token of its own (new weights in
+            an SFT from a base without them), e.g. `observation.ee_command_offset`: how far the arm's
+            command leads its measured pose, which an end-effector-increment policy needs (docs/pi_uni.md).
         tactile: "none", "force" (f^{tac-f}, `observation.tactile.force` (5, 3)) or "force_spatial"
             (f^{tac-f} + f^{tac-s}, adds `observation.tactile.latent` (5, 128)). The raw taxels are never read.
         tactile_routing: "uniform" (tactile tokens fused like any token: the paper's variant) or
@@ -103,6 +106,7 @@ class DexVLAConfig(PreTrainedConfig):
     cameras: list[str] | None = None
     use_language: bool = True
     use_state: bool = True
+    extra_state: list[str] = field(default_factory=list)
     tactile: str = "none"
     tactile_routing: str = "uniform"
     tactile_gate_hidden_dim: int = 64
@@ -259,7 +263,7 @@ class DexVLAConfig(PreTrainedConfig):
     @property
     def inputs(self) -> InputSelection:
         return select_inputs(
-            self.input_features or {}, self.cameras, self.use_state, self.tactile, self.use_language
+            self.input_features or {}, self.cameras, self.use_state, self.tactile, self.use_language, self.extra_state
         )
 
     @property

@@ -52,10 +52,11 @@ class InputSelection:
     tactile_force_key: str | None
     tactile_latent_key: str | None
     use_language: bool
+    extra_state_keys: tuple[str, ...] = ()
 
     @property
     def keys(self) -> tuple[str, ...]:
-        extra = (self.state_key, self.tactile_force_key, self.tactile_latent_key)
+        extra = (self.state_key, *self.extra_state_keys, self.tactile_force_key, self.tactile_latent_key)
         return self.image_keys + tuple(k for k in extra if k is not None)
 
 
@@ -65,8 +66,10 @@ def select_inputs(
     use_state: bool,
     tactile: str,
     use_language: bool,
+    extra_state: Sequence[str] = (),
 ) -> InputSelection:
-    """Resolve a config's input choices against the features a dataset offers.
+    """Resolve a config's input choices against the features a dataset offers (`extra_state`: more
+    1-D observation features, each its own token).
 
     Raises MissingFeatureError naming the key when a requested feature is not there.
     """
@@ -109,7 +112,8 @@ def select_inputs(
             f"{force_key!r} {tuple(input_features[force_key].shape)} and {latent_key!r} "
             f"{tuple(input_features[latent_key].shape)} disagree on the number of fingertips"
         )
-    selection = InputSelection(image_keys, state_key, force_key, latent_key, use_language)
+    extra = tuple(need(k, f"extra_state={list(extra_state)}", 1) for k in extra_state)
+    selection = InputSelection(image_keys, state_key, force_key, latent_key, use_language, extra)
     if not selection.keys and not use_language:
         raise ConfigError("DexVLA config selects no inputs: enable cameras, language, state or tactile")
     return selection

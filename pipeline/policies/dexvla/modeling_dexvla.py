@@ -72,6 +72,9 @@ class DexVLAModel(nn.Module):
         )
         state_dim = int(config.input_features[inputs.state_key].shape[0]) if inputs.state_key else 0
         self.state_proj = nn.Linear(config.padded_dim or state_dim, d) if inputs.state_key else None
+        self.extra_state_proj = nn.ModuleDict(
+            {k.replace(".", "_"): nn.Linear(int(config.input_features[k].shape[0]), d) for k in inputs.extra_state_keys}
+        )
         self.tactile_encoder: TactileTokenEncoder | None = None
         self.tactile_routing: TactileRouting | None = None
         if inputs.tactile_force_key:
@@ -169,7 +172,7 @@ class DexVLAModel(nn.Module):
     def embed_prefix(
         self, batch: dict[str, Tensor], trim_language: bool = True
     ) -> tuple[Tensor, Tensor, Tensor | None]:
-        """Observation tokens in order images, language, state, tactile: (B, N, D), key bias (B, N), gate (B,).
+        """Observation tokens in order images, language, state, extra state, tactile: (B, N, D), key bias (B, N), gate (B,).
 
         trim_language: drop language padding columns no row uses (see trim_padding; outputs unchanged)."""
         check_batch(batch, self._expected_in(batch))
@@ -191,6 +194,8 @@ class DexVLAModel(nn.Module):
         state = batch[self.inputs.state_key] if self.inputs.state_key else None
         if self.state_proj is not None and state is not None:
             add(self.state_proj(self.pad(state))[:, None])
+        for key in self.inputs.extra_state_keys:
+            add(self.extra_state_proj[key.replace(".", "_")](batch[key])[:, None])
         gate = None
         if self.tactile_encoder is not None and self.tactile_routing is not None:
             force = batch[self.inputs.tactile_force_key]

@@ -17,7 +17,7 @@ from lerobot.processor import (
     make_default_policy_processor_steps,
     make_policy_processor_pipelines,
 )
-from lerobot.utils.constants import OBS_LANGUAGE_ATTENTION_MASK, OBS_LANGUAGE_TOKENS
+from lerobot.utils.constants import OBS_LANGUAGE_ATTENTION_MASK, OBS_LANGUAGE_TOKENS, OBS_STATE
 
 from .configuration_dexvla import DexVLAConfig
 from .features import MissingFeatureError
@@ -76,9 +76,10 @@ class InstructionTokenizerProcessorStep(ObservationProcessorStep):
 @dataclass
 @ProcessorStepRegistry.register(name="dexvla_batch_features")
 class BatchFeaturesProcessorStep(ObservationProcessorStep):
-    """Add the batch dimension to unbatched multi-dimensional features, e.g. tactile force (5, 3) -> (1, 5, 3).
+    """Add the batch dimension to unbatched features LeRobot's own step leaves alone: tactile force (5, 3) ->
+    (1, 5, 3), an extra state vector (6,) -> (1, 6).
 
-    LeRobot's AddBatchDimension step only knows state vectors and images; a single rollout frame's
+    LeRobot's AddBatchDimension step only knows `observation.state` and images; a single rollout frame's
     tactile arrays would otherwise be read as a batch of 5 fingertips.
     """
 
@@ -112,10 +113,10 @@ def make_dexvla_pre_post_processors(
     Post: unnormalise actions -> cpu. The normaliser's stats are saved with the checkpoint.
     """
     steps = make_default_policy_processor_steps(config, dataset_stats, normalizer_device=config.device)
-    ranks = {
+    ranks = {  # LeRobot batches observation.state itself; every other state feature is ours to batch
         k: len(ft.shape)
         for k, ft in config.input_features.items()
-        if ft.type is FeatureType.STATE and len(ft.shape) > 1
+        if ft.type is FeatureType.STATE and (len(ft.shape) > 1 or k != OBS_STATE)
     }
     input_steps: list[ProcessorStep] = [
         steps.rename_observations,
