@@ -145,6 +145,7 @@ class DexEnv(gym.Env):
         )  # fmt: skip
         self._build(world)
         self.time = 0.0
+        self._open_target = self.hand.open_targets()  # both simulators' _build start the hand here
         self.grasp_start_s: float | None = None  # env time of the first tick the hand's command left the open pose
         return self._observe(), self._info()
 
@@ -243,7 +244,6 @@ class DexEnv(gym.Env):
         self._hand_act = np.array([m.actuator(a).id for a in self.hand_names.actuators])
         self._hand_qadr = np.array([m.joint(j).qposadr[0] for j in self.hand_names.joints])
         self._hand_target = self.hand.open_targets()
-        self._open_target = self._hand_target.copy()
         if world.mode == "arm":
             self._arm_act = np.array([m.actuator(a).id for a in UR.ACTUATOR_NAMES])
             self._arm_qadr = np.array([m.joint(j).qposadr[0] for j in UR.JOINT_NAMES])
