@@ -4,20 +4,22 @@ recorded commands become them, and how a rollout turns them back into UR3e joint
 - `joint_abs`: the arm's joint position targets (rad), as the IK issued them. The hand of the policy
   must then also learn the arm's absolute configuration from the images (the early probe's space).
 - `joint_delta`: joint targets relative to the measured joints, `q_target - q` (rad).
-- `ee_delta`: the end-effector (hand base) target relative to where the arm is commanded now, in the
-  world frame: `[p_target - p_c, rotvec(R_target R_c^T)]` (m, rad), where `c` is the pose the arm's
-  current joint targets give (the env's `ee_command`, forward kinematics). A rollout adds it to that
-  pose and drives the arm there through the same QP IK the VR operator drives (`ArmIK`), three solves
-  a 30 Hz tick as the 90 Hz teleop loop does, so a policy fills the arm slot as an operator does.
+- `ee_delta`: how far the end-effector (hand base) target moves this tick, in the world frame:
+  `[p_t - p_{t-1}, rotvec(R_t R_{t-1}^T)]` (m, rad) between the hand targets of consecutive ticks (the
+  first tick's from the measured pose). A rollout moves its own target by it and drives the arm there
+  through the same QP IK the VR operator drives (`ArmIK`), three solves a 30 Hz tick as the 90 Hz teleop
+  loop does, so a policy fills the arm slot exactly as an operator does.
 
-Why relative to the command, not to the measured pose: the UR3e's servos trail a moving target by up
-to ~3 cm, and an offset from the measured pose folds that lag into the label, so any change of the lag
-shifts every later target for good (such offsets, replayed open loop, placed 23 of 29 sessions). The
-command is where the arm is sent, whatever its tracking does; a policy that needs the lag reads it
-(`observation.ee_command_offset`). And why not increments of the operator's own path: under DART noise
-(pipeline/teleop/noise.py) the command is knocked off that path, and a label taken from the perturbed
-command points back to it, which is the correction the noise is there to teach. A replay adds the
-recorded perturbation back (`ArmActuation.commands(perturbation=)`), so it drives the arm as recorded.
+Why increments of the target, and not the target from the measured pose or from the arm's command:
+the UR3e's servos trail a moving target by up to ~3 cm, and an offset from the measured pose folds
+that lag into every label (such offsets replayed open loop placed 23 of 29 sessions, the increments
+27); an offset from the command folds in the DART perturbation the command carries
+(pipeline/teleop/noise.py), a label noise as large as the motion itself. On the same 100 shared-
+autonomy sessions the privileged-state reference placed 30 of 40 with increments, 23 with offsets
+from the measured pose and 4 with offsets from the command. A policy of increments must know how far
+its command leads the arm: it reads `observation.ee_command_offset`. A replay adds the recorded
+perturbation to the executed target (`ArmActuation.commands(perturbation=)`): part of the session,
+not of its labels.
 
 The space of a trained policy is written in its action names (`arm.<name>` in the dataset's `action`
 feature, which DexVLA keeps as `action_feature_names`), so a checkpoint says what its actions mean:
@@ -64,12 +66,9 @@ def space_of(arm_names: Sequence[str]) -> str:
 # ---------------------------------------------------------------- datasets
 
 
-def encode(
-    space: str, arm_command: np.ndarray, arm_qpos: np.ndarray, ee_pose: np.ndarray, ee_target: np.ndarray, ee_command_offset: np.ndarray,
-) -> np.ndarray:  # fmt: skip
-    """(T, 6) float32 arm actions of `space` from a session's frames: the joint targets issued (T, 6), the
-    measured joints (T, 6), the measured hand pose (T, 7), the commanded hand target (T, 7) and the
-    commanded pose's offset from the measured one (T, 6: `observation.ee_command_offset`)."""
+def encode(space: str, arm_command: np.ndarray, arm_qpos: np.ndarray, ee_pose: np.ndarray, ee_target: np.ndarray) -> np.ndarray:
+    """(T, 6) float32 arm actions of `space` from one episode's frames, in order: the joint targets issued
+    (T, 6), the measured joints (T, 6), the measured hand pose (T, 7) and the hand target (T, 7)."""
     check_space(space)
     if space == "joint_abs":
         return np.asarray(arm_command, dtype=np.float32)
@@ -77,8 +76,8 @@ def encode(
         return (np.asarray(arm_command, dtype=np.float64) - np.asarray(arm_qpos, dtype=np.float64)).astype(np.float32)
     if not len(ee_target):
         return np.zeros((0, 6), np.float32)
-    pose, target, offset = (np.asarray(x, dtype=np.float64) for x in (ee_pose, ee_target, ee_command_offset))
-    return np.stack([pose_delta(apply_delta(p, o), t) for p, t, o in zip(pose, target, offset, strict=True)]).astype(np.float32)
+    before = np.concatenate([np.asarray(ee_pose[:1], dtype=np.float64), np.asarray(ee_target[:-1], dtype=np.float64)])
+    return np.stack([pose_delta(p, t) for p, t in zip(before, np.asarray(ee_target, dtype=np.float64), strict=True)]).astype(np.float32)
 
 
 # ---------------------------------------------------------------- rollouts
@@ -87,8 +86,9 @@ def encode(
 class ArmActuation:
     """Turns a policy's (6,) arm action of `space` into the tick's (k, 6) joint targets.
 
-    ee_delta keeps the IK's own joint state (as `OperatorArm` does, from the arm's target at the first
-    tick); `target` is the hand pose the last action asked for (None for the joint spaces).
+    ee_delta keeps its own hand target (from the measured hand pose at the first tick) and the IK's own
+    joint state (as `OperatorArm` does, from the arm's target); `target` is the hand pose the last action
+    moved it to (None for the joint spaces).
     """
 
     def __init__(self, space: str, hand: str, control_hz: float, solves: int = IK_SOLVES_PER_TICK) -> None:
@@ -113,9 +113,9 @@ class ArmActuation:
         assert self.ik is not None
         if self.q is None:
             self.reset(obs["arm_target"])
-        start = np.asarray(obs["ee_command"], dtype=float)
-        self.target = apply_delta(start, a)
+        self.target = apply_delta(np.asarray(obs["ee_pose"], dtype=float) if self.target is None else self.target, a)
         end = self.target if perturbation is None else apply_delta(self.target, perturbation)  # where the arm is driven
+        start = np.asarray(obs["ee_command"], dtype=float)  # where it is driven now
         move = pose_delta(start, end)
         out = []
         for j in range(1, self.solves + 1):  # the tick's move split over its input samples, as the operator's stream is

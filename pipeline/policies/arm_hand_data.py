@@ -55,8 +55,7 @@ def arm_actions(space: str, columns: Mapping[str, np.ndarray]) -> np.ndarray:
     out = np.empty_like(action, dtype=np.float32)
     starts = [0, *(np.flatnonzero(np.diff(episodes)) + 1).tolist(), len(episodes)]
     for a, b in zip(starts[:-1], starts[1:]):
-        arm = encode(space, action[a:b, :ARM_DOF], state[a:b, :ARM_DOF], columns[OBS_EE_POSE][a:b], columns[EE_TARGET][a:b],
-                     columns[OBS_EE_COMMAND_OFFSET][a:b])
+        arm = encode(space, action[a:b, :ARM_DOF], state[a:b, :ARM_DOF], columns[OBS_EE_POSE][a:b], columns[EE_TARGET][a:b])
         out[a:b] = np.concatenate([arm, action[a:b, ARM_DOF:]], axis=1)
     return out
 
@@ -77,7 +76,7 @@ def derive_arm_hand_data(
 
     summary = derive_dataset(
         source, out, name=Path(out.root).name, added=[latent_feature(fingers, step)], replaced=[action_feature(space, hand_joints)],
-        inputs=[ACTION, OBS_STATE, OBS_EE_POSE, EE_TARGET, OBS_EE_COMMAND_OFFSET, step.raw_key, "episode_index"], compute=compute,
+        inputs=[ACTION, OBS_STATE, OBS_EE_POSE, EE_TARGET, step.raw_key, "episode_index"], compute=compute,
         card_info={**card_info, "tactile_ae": ae, "action_space": space}, progress=progress,
     )  # fmt: skip
     return {**summary, "tactile_ae": ae, "action_space": space}

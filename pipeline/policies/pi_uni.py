@@ -3,7 +3,7 @@
 Every variant is DexVLA (pipeline/policies/dexvla) SFT from the base model on the SFT path (frozen
 vision, cached image tokens, bf16 where the CPU has it), reading the three cameras, the instruction,
 the arm and hand joints, and how far the arm's command leads its measured pose when its arm acts in
-command-relative hand targets (`ee_delta`: it must know where it has sent the arm). The variants
+hand-target increments (`ee_delta`: it must know where it has sent the arm). The variants
 differ only as VARIANTS says: `uni_origin` without, `uni_enhance` with the Arm-Hand Feature
 Enhancement (L_main + lambda (L_hand + L_arm)). No tactile input: the paper's pi_uni has none (its
 tactile variants are another experiment).

@@ -3,9 +3,9 @@ learned from it is believed (ARCHITECTURE.md, "Learnable problems before big mod
 
 A session's recorded actions, fed back at 30 Hz from the same scene with nothing closing the loop,
 must place the object again. The arm replays in an action space (pipeline/control/action_space.py):
-`joint_abs` sends the recorded joint targets, `ee_delta` sends the recorded hand targets relative to
-the arm's command through the IK, as a policy in that space would, with the recorded DART perturbation
-added back to the executed target (the disturbance the session had, not part of its labels). A replay that fails in a space says its
+`joint_abs` sends the recorded joint targets, `ee_delta` moves a hand target by the recorded
+increments through the IK, as a policy in that space would, with the recorded DART perturbation added
+back to the executed target (the disturbance the session had, not part of its labels). A replay that fails in a space says its
 labels do not carry the task (an off-by-one, a wrong frame, a lag folded into the label); a
 replay that fails in every space says the session itself was marginal (a grasp that barely held).
 """
@@ -21,7 +21,7 @@ import numpy as np
 from pipeline.config import SimConfig
 from pipeline.control.action_space import ArmActuation, encode
 from pipeline.data.episodes import EpisodeMeta
-from pipeline.data.schema import ACTION, EE_PERTURBATION, EE_TARGET, OBS_EE_COMMAND_OFFSET, OBS_EE_POSE, OBS_STATE
+from pipeline.data.schema import ACTION, EE_PERTURBATION, EE_TARGET, OBS_EE_POSE, OBS_STATE
 from pipeline.seeding import derive_seed
 from pipeline.sim.env import DexEnv, EnvOptions
 from pipeline.sim.objects import cached_catalog
@@ -35,7 +35,7 @@ def replay_session(sim: SimConfig, catalog_path: str | Path, space: str, meta: E
     the recording left it)."""
     arm_dof = 6
     state, action = np.asarray(frames[OBS_STATE]), np.asarray(frames[ACTION])
-    arm = encode(space, action[:, :arm_dof], state[:, :arm_dof], frames[OBS_EE_POSE], frames[EE_TARGET], frames[OBS_EE_COMMAND_OFFSET])
+    arm = encode(space, action[:, :arm_dof], state[:, :arm_dof], frames[OBS_EE_POSE], frames[EE_TARGET])
     perturbation = np.asarray(frames[EE_PERTURBATION], dtype=float)
     hand = action[:, arm_dof:]
     hold = arm[-1] if space == "joint_abs" else np.zeros(arm_dof)

@@ -33,16 +33,17 @@ def test_a_session_encodes_into_every_space():
     r = np.random.default_rng(1)
     cmd, q = r.normal(size=(4, 6)), r.normal(size=(4, 6))
     ee = np.stack([_pose(r) for _ in range(4)])
-    target = np.stack([apply_delta(p, [0.01, 0, 0, 0, 0, 0.1]) for p in ee])
-    lead = np.tile([0.002, 0, 0, 0, 0, 0], (4, 1))  # the command 2 mm ahead of the measured pose
-    np.testing.assert_array_equal(encode("joint_abs", cmd, q, ee, target, lead), cmd.astype(np.float32))
-    np.testing.assert_allclose(encode("joint_delta", cmd, q, ee, target, lead), cmd - q, atol=1e-6)
-    ee_delta = encode("ee_delta", cmd, q, ee, target, lead)
+    target = [apply_delta(ee[0], [0.01, 0, 0, 0, 0, 0.1])]
+    for _ in range(3):  # the operator's target moves 1 cm and 0.1 rad a tick
+        target.append(apply_delta(target[-1], [0.01, 0, 0, 0, 0, 0.1]))
+    target = np.stack(target)
+    np.testing.assert_array_equal(encode("joint_abs", cmd, q, ee, target), cmd.astype(np.float32))
+    np.testing.assert_allclose(encode("joint_delta", cmd, q, ee, target), cmd - q, atol=1e-6)
+    ee_delta = encode("ee_delta", cmd, q, ee, target)
     assert ee_delta.shape == (4, 6) and ee_delta.dtype == np.float32
-    np.testing.assert_allclose(ee_delta[:, 0], 0.008, atol=1e-6)  # from the command, not from the measured pose
-    np.testing.assert_allclose(ee_delta[:, 5], 0.1, atol=1e-6)
+    np.testing.assert_allclose(ee_delta, np.tile([0.01, 0, 0, 0, 0, 0.1], (4, 1)), atol=1e-6)  # increments, whatever the measured poses do
     with pytest.raises(UnknownNameError, match="action space"):
-        encode("cartesian", cmd, q, ee, target, lead)
+        encode("cartesian", cmd, q, ee, target)
 
 
 def test_the_space_travels_in_the_action_names():
@@ -78,9 +79,8 @@ def test_an_ee_delta_action_moves_the_hand_where_it_says(catalog):
             commands = arm.act(obs)
             assert commands.shape == (3, 6)  # three IK solves a tick, as the 90 Hz teleop loop
             obs, *_ = env.step({"arm": commands})
-        moved = obs["ee_command"][:3].astype(float) - start
-        np.testing.assert_allclose(moved, [0.12, 0.0, -0.06], atol=0.004)  # the command went where the actions added up to
-        np.testing.assert_allclose(arm.target[:3], obs["ee_command"][:3], atol=0.002)
+        np.testing.assert_allclose(arm.target[:3] - start, [0.12, 0.0, -0.06], atol=1e-6)  # the target is the actions added up
+        np.testing.assert_allclose(obs["ee_command"][:3], arm.target[:3], atol=0.002)  # and the IK sent the arm there
         for _ in range(20):  # the arm catches up once the command stops
             obs, *_ = env.step({"arm": SpaceArmPolicy(_Constant(np.zeros(6)), arm.actuation).act(obs)})
         np.testing.assert_allclose(obs["ee_pose"][:3], obs["ee_command"][:3], atol=0.003)

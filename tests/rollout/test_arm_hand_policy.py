@@ -7,7 +7,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
 
 from pipeline.config import SimConfig, replace
 from pipeline.control.action_space import ARM_ACTION_NAMES

@@ -24,7 +24,6 @@ from pipeline.data.schema import (
     EE_PERTURBATION,
     EE_TARGET,
     HAND_SOURCE,
-    OBS_EE_COMMAND_OFFSET,
     OBS_EE_POSE,
     OBS_STATE,
     OBS_TACTILE_LATENT,
@@ -119,7 +118,7 @@ def test_pi_uni_data_has_the_arm_in_ee_delta_and_the_latents(noisy_session, tmp_
     summary = derive_arm_hand_data(where, out, "ee_delta", encoder, HAND.finger_names, {"description": "test"}, progress=False)
     assert summary["action_space"] == "ee_delta" and summary["episodes"] == 1
     cols = frame_columns(out.root, [ACTION, OBS_TACTILE_LATENT, "episode_index"])
-    want = encode("ee_delta", frames[ACTION][:, :6], frames[OBS_STATE][:, :6], frames[OBS_EE_POSE], frames[EE_TARGET], frames[OBS_EE_COMMAND_OFFSET])
+    want = encode("ee_delta", frames[ACTION][:, :6], frames[OBS_STATE][:, :6], frames[OBS_EE_POSE], frames[EE_TARGET])
     np.testing.assert_array_equal(cols[ACTION][:, :6], want)
     np.testing.assert_array_equal(cols[ACTION][:, 6:], frames[ACTION][:, 6:])
     assert cols[OBS_TACTILE_LATENT].shape == (len(want), 5, 128)
