@@ -181,8 +181,9 @@ class LegacyRecorder:
         self._write("arm", ns, msgs)
 
     def tick(self, t: float, obs: dict[str, np.ndarray], action_arm: np.ndarray, action_hand: np.ndarray,
-             arm_source: int, hand_source: int, intervention: bool, ee_target: np.ndarray | None = None) -> None:  # fmt: skip
-        ns, na, nh = int(round(t * 1e9)), len(self.arm), len(self.hand)  # the legacy format has no hand target
+             arm_source: int, hand_source: int, intervention: bool, ee_target: np.ndarray | None = None,
+             perturbation: np.ndarray | None = None) -> None:  # fmt: skip
+        ns, na, nh = int(round(t * 1e9)), len(self.arm), len(self.hand)  # the legacy format has no hand target nor DART perturbation
         ts = self._stamp(ns)
         msgs = [
             ("/arm/joint_states", {"timestamp": ts, "name": self.arm, "position": float_list(obs["arm_qpos"], na, "q"), "effort": []}),
