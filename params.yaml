@@ -185,6 +185,7 @@ pi_uni:                   # the end-to-end arm-hand VLA: one model per variant (
   select_trials: 20         # trials per checkpoint, arm_train objects, seeds of their own
   select_max_time_s: 30.0
   freeze_vision: true
+  vision_keypoints: 0       # K > 0: a spatial-softmax keypoint token per camera (where, not only what; needs freeze_vision: false)
   workers: 0
   torch_threads: 2
 

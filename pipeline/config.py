@@ -479,6 +479,7 @@ class PiUniConfig:
     select_trials: int = 20
     select_max_time_s: float = 30.0
     freeze_vision: bool = True
+    vision_keypoints: int = 0  # K > 0: a spatial-softmax keypoint token per camera (new, so it needs freeze_vision false)
     workers: int = 0  # the closed-loop selection's workers
     torch_threads: int = 2
 
@@ -491,6 +492,9 @@ class PiUniConfig:
         _check(self.enhancement_lambda >= 0, "pi_uni.enhancement_lambda", "must be >= 0", self.enhancement_lambda)
         _check(0.0 <= self.dropout < 1.0, "pi_uni.dropout", "must be in [0, 1)", self.dropout)
         _check(self.val_episodes >= 1, "pi_uni.val_episodes", "must be >= 1", self.val_episodes)
+        _check(self.vision_keypoints >= 0, "pi_uni.vision_keypoints", "must be >= 0 (0 = none)", self.vision_keypoints)
+        _check(not (self.vision_keypoints and self.freeze_vision), "pi_uni.vision_keypoints",
+               "the keypoint head is new (the base has none): a frozen random head learns nothing, set freeze_vision: false", self.vision_keypoints)  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -92,6 +92,17 @@ def test_pi_uni_dropout_reaches_the_policy_config(tmp_path):
         load_params(_write(tmp_path, raw))
 
 
+def test_pi_uni_keypoints_need_a_trained_encoder(tmp_path):
+    from pipeline.policies.pi_uni import policy_config
+
+    raw = _defaults()
+    raw["pi_uni"] |= {"vision_keypoints": 8, "freeze_vision": False}
+    assert policy_config(load_params(_write(tmp_path, raw)).pi_uni, "uni_enhance", {}).vision_keypoints == 8
+    raw["pi_uni"]["freeze_vision"] = True
+    with pytest.raises(ConfigError, match=r"pi_uni.vision_keypoints.*freeze_vision: false"):
+        load_params(_write(tmp_path, raw))
+
+
 def test_the_base_model_config_is_the_stages_with_dexvlas_dropout_unless_a_study_sets_one(tmp_path):
     from pipeline.policies.base_model import base_model_config
     from pipeline.policies.dexvla import DexVLAConfig

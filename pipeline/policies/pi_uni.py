@@ -31,6 +31,6 @@ def policy_config(cfg: PiUniConfig, variant: str, layout: dict[str, Any]) -> Dex
         raise UnknownNameError("pi_uni variant", variant, sorted(VARIANTS))
     return DexVLAConfig(
         cameras=None, tactile="none", extra_state=list(EXTRA_STATE[cfg.action_space]), enhancement_lambda=cfg.enhancement_lambda,
-        freeze_vision=cfg.freeze_vision, train_autocast="auto", optimizer_lr=cfg.lr, scheduler_decay_steps=cfg.steps, dropout=cfg.dropout,
+        freeze_vision=cfg.freeze_vision, vision_keypoints=cfg.vision_keypoints, train_autocast="auto", optimizer_lr=cfg.lr, scheduler_decay_steps=cfg.steps, dropout=cfg.dropout,
         device="cpu", **VARIANTS[variant], **layout,
     )  # fmt: skip

@@ -51,6 +51,8 @@ class DexVLAConfig(PreTrainedConfig):
         vision_channels: output channels of each camera encoder's conv layers: a 4x4 stride-4 stem, then
             3x3 stride-2 convs.
         vision_token_grid: (rows, cols) of the pooled feature map; rows * cols tokens per camera.
+        vision_keypoints: K > 0 adds one token per camera of K spatial-softmax keypoints (expected image
+            coordinates of learned features, vision.SpatialSoftmax): where things are, not only what.
         image_shift_px / image_color_jitter: training-time random shift (pixels) and brightness/contrast jitter.
 
     Trunk and action expert:
@@ -117,6 +119,7 @@ class DexVLAConfig(PreTrainedConfig):
     # Vision.
     vision_channels: list[int] = field(default_factory=lambda: [32, 64, 64])
     vision_token_grid: list[int] = field(default_factory=lambda: [2, 3])
+    vision_keypoints: int = 0
     image_shift_px: int = 4
     image_color_jitter: float = 0.1
 
@@ -188,6 +191,8 @@ class DexVLAConfig(PreTrainedConfig):
                 raise ConfigError(f"{name}={dim} must be even and divisible by n_heads={heads}")
         if len(self.vision_token_grid) != 2 or not self.vision_channels:
             raise ConfigError("vision_token_grid must be [rows, cols] and vision_channels non-empty")
+        if self.vision_keypoints < 0:
+            raise ConfigError(f"vision_keypoints={self.vision_keypoints} must be >= 0 (0 = none)")
         if self.enhancement_lambda < 0:
             raise ConfigError(f"enhancement_lambda={self.enhancement_lambda} must be >= 0")
         if self.vision_token_views < 1:

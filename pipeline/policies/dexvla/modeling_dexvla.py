@@ -61,7 +61,7 @@ class DexVLAModel(nn.Module):
         self.augmentation = ImageAugmentation(config.image_shift_px, config.image_color_jitter)
         self.camera_encoders = nn.ModuleDict(
             {
-                camera_name(k): CameraEncoder(config.vision_channels, config.vision_token_grid, d)
+                camera_name(k): CameraEncoder(config.vision_channels, config.vision_token_grid, d, config.vision_keypoints)
                 for k in inputs.image_keys
             }
         )

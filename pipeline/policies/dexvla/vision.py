@@ -119,7 +119,7 @@ class CameraEncoder(nn.Module):
     channels [32, 64, 64] give a 6x8 map before pooling; the stem keeps one-core inference near 1 ms.
     """
 
-    def __init__(self, channels: Sequence[int], token_grid: Sequence[int], dim: int) -> None:
+    def __init__(self, channels: Sequence[int], token_grid: Sequence[int], dim: int, keypoints: int = 0) -> None:
         super().__init__()
         layers: list[nn.Module] = []
         c_in = 3
@@ -140,16 +140,49 @@ class CameraEncoder(nn.Module):
         self.proj = nn.Linear(c_in, dim)
         n_tokens = int(token_grid[0]) * int(token_grid[1])
         self.position_embedding = nn.Parameter(torch.randn(1, n_tokens, dim) * 0.02)
+        self.keypoints = SpatialSoftmax(c_in, keypoints, dim) if keypoints > 0 else None
 
     @property
     def n_tokens(self) -> int:
-        return self.position_embedding.shape[1]
+        return self.position_embedding.shape[1] + (self.keypoints is not None)
 
     def forward(self, images: Tensor) -> Tensor:
         """images: (B, 3, H, W) float in [0, 1] -> (B, n_tokens, dim)."""
-        features = self.pool(self.backbone(images * 2.0 - 1.0))  # (B, C, gh, gw)
-        tokens = features.flatten(2).transpose(1, 2)  # (B, gh * gw, C)
-        return self.proj(tokens) + self.position_embedding
+        maps = self.backbone(images * 2.0 - 1.0)  # (B, C, h, w): 6 x 8 at 96 x 128
+        tokens = self.proj(self.pool(maps).flatten(2).transpose(1, 2)) + self.position_embedding  # (B, gh * gw, dim)
+        if self.keypoints is None:
+            return tokens
+        return torch.cat([tokens, self.keypoints(maps)], dim=1)
+
+
+class SpatialSoftmax(nn.Module):
+    """K learned keypoints of a feature map as one token: a 1x1 conv scores every cell for each keypoint,
+    a softmax over the cells (learned temperature) weighs the cells' image coordinates, and the K expected
+    (x, y) in [-1, 1] are projected to a token (Levine et al. 2016, "deep spatial autoencoders").
+
+    Why: average pooling to a 2 x 3 grid keeps *what* is in a sixth of the image but not *where* inside it,
+    to within a cell (~5 cm of the table at the scene cameras), and a translation-equivariant CNN cannot
+    write the position into its channels. Reaching for an object needs where; the expectation reads it
+    to a fraction of a cell. (B, C, h, w) -> (B, 1, dim)."""
+
+    def __init__(self, channels: int, keypoints: int, dim: int) -> None:
+        super().__init__()
+        self.score = nn.Conv2d(channels, keypoints, kernel_size=1)
+        self.log_temperature = nn.Parameter(torch.zeros(()))
+        self.proj = nn.Linear(2 * keypoints, dim)
+        self.embedding = nn.Parameter(torch.randn(1, 1, dim) * 0.02)
+
+    def expected_xy(self, maps: Tensor) -> Tensor:
+        """(B, C, h, w) -> (B, K, 2): each keypoint's expected (x, y), image coordinates in [-1, 1]."""
+        b, _, h, w = maps.shape
+        weights = torch.softmax(self.score(maps).flatten(2) / self.log_temperature.exp(), dim=-1)  # (B, K, h w)
+        ys = torch.linspace(-1.0, 1.0, h, device=maps.device, dtype=weights.dtype)
+        xs = torch.linspace(-1.0, 1.0, w, device=maps.device, dtype=weights.dtype)
+        grid = torch.stack(torch.meshgrid(xs, ys, indexing="xy"), dim=-1).reshape(h * w, 2)  # (h w, 2): (x, y)
+        return weights @ grid
+
+    def forward(self, maps: Tensor) -> Tensor:
+        return self.proj(self.expected_xy(maps).flatten(1)).unsqueeze(1) + self.embedding
 
 
 def _groups(channels: int) -> int:
