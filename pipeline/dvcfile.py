@@ -39,15 +39,16 @@ def _items(foreach: Any, params: dict, stage: str) -> list[str]:
 
 
 def stages(dvc_yaml: str | Path = "dvc.yaml", params_yaml: str | Path | None = None) -> dict[str, dict]:
-    """Every stage of `dvc_yaml` by the name `dvc repro` prints (`hand_vla@force` for foreach items)."""
+    """Every stage of `dvc_yaml` by the name `dvc repro` prints (`hand_vla@force` for foreach items).
+    A `foreach` over a params reference reads `params_yaml` (default: the params.yaml beside the file)."""
     path = Path(dvc_yaml)
     raw = yaml.safe_load(path.read_text())["stages"]
-    params = yaml.safe_load(Path(params_yaml or path.with_name("params.yaml")).read_text())
     out: dict[str, dict] = {}
     for name, stage in raw.items():
         if "foreach" not in stage:
             out[name] = stage
             continue
+        params = yaml.safe_load(Path(params_yaml or path.with_name("params.yaml")).read_text())
         for item in _items(stage["foreach"], params, name):
             out[f"{name}@{item}"] = _substitute(stage["do"], item)
     return out

@@ -85,11 +85,13 @@ def test_dvc_repro_smoke_profile(tmp_path):
     assert uni["main"]["policies"]["uni_enhance"]["success"]["trials"] == 2 and uni["occlusion"]["policies"]["uni_origin"]["success"]["trials"] == 1
     assert (tmp_path / "reports/pi_uni/success.png").stat().st_size > 1000
     assert read("reports/hand_vla_features/report.json")["frames"] == read("reports/hand_vla_demos/report.json")["frames"]
+    assert not (tmp_path / "reports/bench/sim.json").exists()  # the product DAG runs no benchmark
+    run(dvc, "repro", "benchmarks/dvc.yaml")
     assert read("reports/bench/teleop.json")["ik_solve"]["n"] > 0
     assert read("reports/bench/sim.json")["results"]["handheld_holding"]["ticks_per_s_tactile_on"] > 0
     assert read("reports/bench/parallel.json")["collection"]["local_2_workers"]["episodes"] == 4
     dag = read("reports/bench/dag.json")
-    assert dag["stages_without_time"] == [] and set(dag["stages"]) >= {"objects", "teleop_demo", "bench_parallel"}
+    assert dag["stages_without_time"] == [] and set(dag["stages"]) >= {"objects", "teleop_demo", "pi_uni_eval"} and "bench_sim" not in dag["stages"]
     assert dag["total_wall_time_s"] == pytest.approx(sum(s["wall_time_s"] for s in dag["stages"].values()), abs=0.2)
     summary = read("reports/summary.json")
     rows = {r["key"]: r for t in summary["tables"] for r in t["rows"]}

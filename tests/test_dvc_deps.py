@@ -9,7 +9,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def stages() -> dict:
-    return dvcfile.stages(ROOT / "dvc.yaml")
+    """The product DAG's stages and the benchmarks' (benchmarks/dvc.yaml, run from the root: wdir ..)."""
+    bench = dvcfile.stages(ROOT / "benchmarks/dvc.yaml")
+    assert all(s.get("wdir") == ".." for s in bench.values()), "benchmark stages run from the repository root"
+    return dvcfile.stages(ROOT / "dvc.yaml") | bench
 
 
 def uncovered(stage: dict) -> list[str]:
@@ -67,7 +70,7 @@ def test_report_and_bench_dag_run_after_the_stages_they_read():
     from benchmarks.dag import SELF, report_of
     from stages.report import SOURCE_STAGES
 
-    st = stages()
+    st = dvcfile.stages(ROOT / "dvc.yaml")  # bench_dag times the product DAG, not the benchmarks
     rows = {paths.report_of_stage(s).report for s in SOURCE_STAGES if s in st}
     assert rows - set(st["report"]["deps"]) == set()
     assert paths.BENCH_DAG.report in st["report"]["deps"]
