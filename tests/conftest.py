@@ -25,6 +25,6 @@ def sim() -> SimConfig:
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """The slow end-to-end tests first (a stable sort): under the README's `pytest -n auto --dist loadfile`
+    """The DAG tests first (a stable sort): under the README's `pytest -n auto --dist loadfile`
     the smoke DAG then runs on one worker from the start while the others take every other file."""
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+    items.sort(key=lambda item: item.get_closest_marker("dag") is None)

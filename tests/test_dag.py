@@ -24,7 +24,7 @@ def _copy_repo(dst: Path) -> None:
             shutil.copy2(src, dst / f)
 
 
-@pytest.mark.slow
+@pytest.mark.dag
 @pytest.mark.timeout(1500)  # about 4 min on an unloaded machine of this kind, 10 on a slow spell (probe 4.6 us)
 def test_dvc_repro_smoke_profile(tmp_path):
     _copy_repo(tmp_path)
