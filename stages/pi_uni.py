@@ -29,7 +29,7 @@ from pipeline.policies.train import CURVE_COLUMNS, CURVE_FILE
 from pipeline.sim.objects import load_catalog
 from stages._common import parse
 
-HEADLINE = ("selection.placed_rate", "val_loss")
+HEADLINE = ("selection.placed_rate",)  # the rollouts decide; the validation loss: report.json
 
 
 def main() -> None:

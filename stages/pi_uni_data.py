@@ -19,7 +19,7 @@ from pipeline.policies.arm_hand_data import derive_arm_hand_data
 from pipeline.sim.hand import hand_spec
 from stages._common import parse
 
-HEADLINE = ("episodes", "frames", "frames_per_s")
+HEADLINE = ("episodes",)  # frames, frames/s, the action space: report.json
 
 
 def main() -> None:

@@ -51,8 +51,8 @@ def main() -> None:
         "note": ("pi_uni learned from the simulated VR operator's shared-autonomy sessions (a model of a person); the scripted expert is "
                  "that operator with the DexGrasp-VLA copilot; the privileged reference reads the simulator instead of images"),
     }  # fmt: skip
-    headline = [f"{part}.policies.{v}.{key}" for part in ("main",) for v in (*variants, PRIVILEGED, "scripted_expert")
-                for key in ("success.rate", "splits.arm_train.rate", "splits.unseen.rate")]  # fmt: skip
+    headline = [f"main.policies.{v}.{key}" for v in variants for key in ("success.rate", "splits.arm_train.rate", "splits.unseen.rate")]
+    headline += [f"main.policies.{v}.success.rate" for v in (PRIVILEGED, "scripted_expert")]  # the floor and the ceiling: overall only
     headline += [f"occlusion.policies.{v}.success.rate" for v in variants]
     write_report(report, paths.PI_UNI_EVAL.report, paths.PI_UNI_EVAL.metrics, headline)
     plot(report, paths.PI_UNI_EVAL_PLOT)

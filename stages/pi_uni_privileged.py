@@ -56,7 +56,7 @@ def main() -> None:
         "note": ("behaviour-cloned from the simulated VR operator's shared-autonomy sessions (a model of a person), given privileged "
                  "simulator state instead of images; checked on arm_train objects with seeds of their own"),
     }  # fmt: skip
-    headline = ["success.rate", *(f"by_action_space.policies.{s}.success.rate" for s in cfg.action_spaces)]
+    headline = ["success.rate"]  # in pi_uni.action_space; the comparison of spaces: report.json
     write_report(report, paths.PI_UNI_PRIVILEGED.report, paths.PI_UNI_PRIVILEGED.metrics, headline)
     print(json.dumps({k: summary["policies"][k]["success"] for k in summary["policies"]}))
 

@@ -23,8 +23,7 @@ from pipeline.reports.sa_demos import plot, report
 from pipeline.rollout.sa_demos import collect_sa_demos, replay_gate
 from stages._common import parse
 
-HEADLINE = ("attempts.shared.kept", "attempts.shared.success.rate", "attempts.full.success.rate", "replay_gate.ee_delta.rate",
-            "replay_gate.joint_abs.rate", "operator_time.ratio_shared_over_full")  # fmt: skip
+HEADLINE = ("attempts.shared.kept", "attempts.shared.success.rate", "replay_gate.ee_delta.rate", "operator_time.ratio_shared_over_full")
 
 
 def main() -> None:

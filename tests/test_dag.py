@@ -103,7 +103,7 @@ def test_dvc_repro_smoke_profile(tmp_path):
     shown = json.loads(run(dvc, "metrics", "show", "--json").stdout)
     columns = [leaf for rev in shown.values() for f in rev["data"].values() for leaf in _leaves(f["data"])]
     assert "reports/grasp_check/metrics.json" in next(iter(shown.values()))["data"]
-    assert len(columns) <= 60, f"{len(columns)} metric columns: declare headline figures only"
+    assert len(columns) <= 85, f"{len(columns)} metric columns: declare headline figures only"  # 34 stages (29 product, 5 benchmarks), ~2.5 each
 
 
 def _leaves(d: dict, prefix: str = "") -> list[str]:
