@@ -44,11 +44,13 @@ def stages(dvc_yaml: str | Path = "dvc.yaml", params_yaml: str | Path | None = N
     path = Path(dvc_yaml)
     raw = yaml.safe_load(path.read_text())["stages"]
     out: dict[str, dict] = {}
+    params: dict | None = None  # read once, and only if a foreach needs it
     for name, stage in raw.items():
         if "foreach" not in stage:
             out[name] = stage
             continue
-        params = yaml.safe_load(Path(params_yaml or path.with_name("params.yaml")).read_text())
+        if params is None:
+            params = yaml.safe_load(Path(params_yaml or path.with_name("params.yaml")).read_text())
         for item in _items(stage["foreach"], params, name):
             out[f"{name}@{item}"] = _substitute(stage["do"], item)
     return out
